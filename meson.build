@@ -21,10 +21,18 @@ fc = meson.get_compiler('fortran')
 fflags = ['-fno-range-check']
 if get_option('native')
   fflags += fc.get_supported_arguments(['-march=native'])
+  # gcc's tuning for AMD Zen 1/2 (-march=native there) turns off vector gathers and prefers
+  # 128-bit vectors, which left the pair loop's gather loops scalar; on a Zen 1 host the
+  # dam break ran 1.5x faster with gathers on and 256-bit vectors (docs/performance.md).
+  # Elsewhere these are gcc's defaults already; the check drops them on other targets.
+  fflags += fc.get_supported_arguments(['-mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather',
+                                        '-mprefer-vector-width=256'])
 endif
 # -fopenmp-simd: the pair loops' !$omp simd directives (vectorised reductions) also
-# without OpenMP
-fflags += fc.get_supported_arguments(['-funroll-loops', '-fopenmp-simd'])
+# without OpenMP.  -fno-trapping-math: lets gcc if-convert the loops with a select
+# (merge) beside a division, which AVX2 cannot mask; the results are unchanged (no code
+# here relies on floating-point traps).
+fflags += fc.get_supported_arguments(['-funroll-loops', '-fopenmp-simd', '-fno-trapping-math'])
 
 omp = dependency('openmp', language: 'fortran', required: get_option('openmp'))
 

@@ -30,6 +30,12 @@ module sph_forces
 
   ! per-particle factors of the pair terms, computed once per evaluation
   real(dp), allocatable :: tx(:), txz_(:), tz(:)  !< SPS stress / rho (tau/rho^2)
+  ! The partner data of the pair loop packed per particle (x, z, u, w, rho, p, m, c: one
+  ! 64-byte record), refreshed at each evaluation: a partner's data is then one cache line
+  ! read with scalar loads, instead of 8 vector gathers from 8 arrays (slow on CPUs whose
+  ! gathers are microcoded, e.g. AMD Zen 1/2), and the SPS stresses likewise.
+  integer, parameter :: NREC = 8
+  real(dp), allocatable :: rec(:, :), rec_sps(:, :)
 
 contains
 
@@ -38,15 +44,16 @@ contains
     integer, intent(in) :: n
     if (allocated(tx)) then
       if (size(tx) == n) return
-      deallocate(tx, txz_, tz)
+      deallocate(tx, txz_, tz, rec, rec_sps)
     end if
-    allocate(tx(n), txz_(n), tz(n))
+    allocate(tx(n), txz_(n), tz(n), rec(NREC, n), rec_sps(4, n))
   end subroutine forces_setup
 
   !> Bytes allocated by the work arrays of the pair loop.
   real(dp) function forces_memory() result(bytes)
     bytes = 0.0_dp
-    if (allocated(tx)) bytes = 8.0_dp * (size(tx) + size(txz_) + size(tz))
+    if (allocated(tx)) bytes = 8.0_dp * (size(tx) + size(txz_) + size(tz) + size(rec) &
+                                         + size(rec_sps))
   end function forces_memory
 
   !> Evaluate all rates at the current positions. status /= 0 if some particle has more
@@ -68,10 +75,14 @@ contains
     !$omp parallel
     !$omp do schedule(static)
     do i = 1, ps%n
+      rec(1, i) = ps%x(i); rec(2, i) = ps%z(i); rec(3, i) = ps%u(i); rec(4, i) = ps%w(i)
+      rec(5, i) = ps%rho(i); rec(6, i) = ps%p(i); rec(7, i) = ps%mass(i); rec(8, i) = ps%cs(i)
       if (sps) then
         tx(i) = ps%txx(i) / ps%rho(i)
         txz_(i) = ps%txz(i) / ps%rho(i)
         tz(i) = ps%tzz(i) / ps%rho(i)
+        rec_sps(1, i) = tx(i); rec_sps(2, i) = txz_(i); rec_sps(3, i) = tz(i)
+        rec_sps(4, i) = 0.0_dp
       end if
     end do
     !$omp end do
@@ -111,7 +122,8 @@ contains
     integer, intent(inout) :: worst
     real(dp) :: rxs(MAX_LIST), rzs(MAX_LIST), r2s(MAX_LIST), rs(MAX_LIST), fs(MAX_LIST)
     real(dp) :: ms(MAX_LIST), us(MAX_LIST), wsv(MAX_LIST), rhos(MAX_LIST), ps_(MAX_LIST)
-    real(dp) :: ws(MAX_LIST), irs(MAX_LIST)
+    real(dp) :: ws(MAX_LIST), irs(MAX_LIST), xs(MAX_LIST), zs(MAX_LIST), css(MAX_LIST)
+    real(dp) :: txs(MAX_LIST), txzs(MAX_LIST), tzs(MAX_LIST)
     integer :: jw(MAX_LIST)
     real(dp) :: rxw(MAX_LIST), rzw(MAX_LIST), r2w(MAX_LIST), fw(MAX_LIST), rsw(MAX_LIST)
     integer :: ns, nw, nl0, ntot, k, j, ki, nin
@@ -151,21 +163,33 @@ contains
     !      kernel, whose division is better off in its own loop).
     ih = 1.0_dp / h
     kernel_done = .true.
+    ! the copy is kept scalar: one record (cache line) per partner
+    !GCC$ novector
+    do k = 1, ns
+      j = nl(nl0 + k)
+      xs(k) = rec(1, j); zs(k) = rec(2, j); us(k) = rec(3, j); wsv(k) = rec(4, j)
+      rhos(k) = rec(5, j); ps_(k) = rec(6, j); ms(k) = rec(7, j); css(k) = rec(8, j)
+    end do
+    if (sps) then
+      !GCC$ novector
+      do k = 1, ns
+        j = nl(nl0 + k)
+        txs(k) = rec_sps(1, j); txzs(k) = rec_sps(2, j); tzs(k) = rec_sps(3, j)
+      end do
+    end if
     select case (cfg%kernel)
     case (KERNEL_WENDLAND)
       adf = -35.0_dp / (4.0_dp * pi * h**4)
       adw = 7.0_dp / (4.0_dp * pi * h * h)
-      !$omp simd private(j, rx, rz, r2, inside, q, t)
+      !$omp simd private(rx, rz, r2, inside, q, t)
       do k = 1, ns
-        j = nl(nl0 + k)
-        rx = xi - ps%x(j)
-        rz = zi - ps%z(j)
+        rx = xi - xs(k)
+        rz = zi - zs(k)
         r2 = rx * rx + rz * rz
         inside = (r2 < four_h2) .and. (r2 >= 1.0e-18_dp)
         rxs(k) = rx; rzs(k) = rz; r2s(k) = r2
         rs(k) = sqrt(r2)
-        ms(k) = merge(ps%mass(j), 0.0_dp, inside)
-        us(k) = ps%u(j); wsv(k) = ps%w(j); rhos(k) = ps%rho(j); ps_(k) = ps%p(j)
+        ms(k) = merge(ms(k), 0.0_dp, inside)
         q = sqrt(r2) * ih
         t = max(1.0_dp - 0.5_dp * q, 0.0_dp)
         fs(k) = adf * t * t * t
@@ -173,17 +197,15 @@ contains
       end do
     case default
       kernel_done = .false.
-      !$omp simd private(j, rx, rz, r2, inside)
+      !$omp simd private(rx, rz, r2, inside)
       do k = 1, ns
-        j = nl(nl0 + k)
-        rx = xi - ps%x(j)
-        rz = zi - ps%z(j)
+        rx = xi - xs(k)
+        rz = zi - zs(k)
         r2 = rx * rx + rz * rz
         inside = (r2 < four_h2) .and. (r2 >= 1.0e-18_dp)
         rxs(k) = rx; rzs(k) = rz; r2s(k) = r2
         rs(k) = sqrt(r2)
-        ms(k) = merge(ps%mass(j), 0.0_dp, inside)
-        us(k) = ps%u(j); wsv(k) = ps%w(j); rhos(k) = ps%rho(j); ps_(k) = ps%p(j)
+        ms(k) = merge(ms(k), 0.0_dp, inside)
       end do
       call kernel_gradient_factors(cfg%kernel, h, ns, rs, fs)
     end select
@@ -245,10 +267,9 @@ contains
       ! pressure, continuity and Monaghan's artificial viscosity in one loop:
       ! Pi_ij = -alpha cbar mu_ij / rhobar for approaching pairs, mu = h v.r/(r^2 + eta^2)
       c_av = -cfg%alpha * h
-      !$omp simd private(j, mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, mu, pij, rsum, dinv, &
+      !$omp simd private(mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, mu, pij, rsum, dinv, &
       !$omp&             d2, rj2, dall) reduction(+: ax, az, drho) reduction(max: sig)
       do k = 1, ns
-        j = nl(nl0 + k)
         mj = ms(k)
         fk = fs(k)
         dvx = ui - us(k)
@@ -271,7 +292,7 @@ contains
         pfac = pi_ * (irhoi2 + pj2)
         ! only approaching pairs (vr < 0) feel it: min(vr, 0) (a merge around a division
         ! would stop the loop from vectorising)
-        pij = c_av * (ci + ps%cs(j)) * min(vr, 0.0_dp) * dinv
+        pij = c_av * (ci + css(k)) * min(vr, 0.0_dp) * dinv
         ax = ax - mj * fk * (pgrad * (l11 * rxs(k) + l12 * rzs(k)) + pfac * rxs(k)) &
                 - mj * pij * fk * rxs(k)
         az = az - mj * fk * (pgrad * (l21 * rxs(k) + l22 * rzs(k)) + pfac * rzs(k)) &
@@ -288,11 +309,10 @@ contains
       if (sps) then
         dudx = 0.0_dp; dudz = 0.0_dp; dwdx = 0.0_dp; dwdz = 0.0_dp
         txi = tx(i); txzi = txz_(i); tzi = tz(i)
-        !$omp simd private(j, mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
+        !$omp simd private(mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
         !$omp&             fxk, fzk, volj, sx, sxz_, sz, d2, rj2, dall) &
         !$omp&     reduction(+: ax, az, drho, dudx, dudz, dwdx, dwdz) reduction(max: sig)
         do k = 1, ns
-          j = nl(nl0 + k)
           mj = ms(k)
           fk = fs(k)
           dvx = ui - us(k)
@@ -311,9 +331,9 @@ contains
           lam = c_lam * mj * r2s(k) * fk * dinv
           fxk = fk * rxs(k)
           fzk = fk * rzs(k)
-          sx = txi + tx(j)
-          sxz_ = txzi + txz_(j)
-          sz = tzi + tz(j)
+          sx = txi + txs(k)
+          sxz_ = txzi + txzs(k)
+          sz = tzi + tzs(k)
           ax = ax - mj * fk * (pgrad * (l11 * rxs(k) + l12 * rzs(k)) + pfac * rxs(k)) + lam * dvx &
                   + mj * (sx * fxk + sxz_ * fzk)
           az = az - mj * fk * (pgrad * (l21 * rxs(k) + l22 * rzs(k)) + pfac * rzs(k)) + lam * dvz &
@@ -330,10 +350,9 @@ contains
         ps%szz(i) = dwdz
         ps%sxz(i) = 0.5_dp * (dudz + dwdx)
       else
-        !$omp simd private(j, mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
+        !$omp simd private(mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
         !$omp&             d2, rj2, dall) reduction(+: ax, az, drho) reduction(max: sig)
         do k = 1, ns
-          j = nl(nl0 + k)
           mj = ms(k)
           fk = fs(k)
           dvx = ui - us(k)
