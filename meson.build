@@ -21,17 +21,15 @@ fc = meson.get_compiler('fortran')
 fflags = ['-fno-range-check']
 if get_option('native')
   fflags += fc.get_supported_arguments(['-march=native'])
-  # gcc's tuning for AMD Zen 1/2 (-march=native there) turns off vector gathers and prefers
-  # 128-bit vectors, which left the pair loop's gather loops scalar; on a Zen 1 host the
-  # dam break ran 1.5x faster with gathers on and 256-bit vectors (docs/performance.md).
-  # Elsewhere these are gcc's defaults already; the check drops them on other targets.
-  fflags += fc.get_supported_arguments(['-mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather',
-                                        '-mprefer-vector-width=256'])
+  # gcc's tuning for AMD Zen 1 (what -march=native gives there) prefers 128-bit vectors;
+  # 256-bit ones made the dam break 1.15x faster on such a host (docs/performance.md).
+  # Most other x86 tunings prefer 256 bits already; other targets drop the flag.
+  fflags += fc.get_supported_arguments(['-mprefer-vector-width=256'])
 endif
 # -fopenmp-simd: the pair loops' !$omp simd directives (vectorised reductions) also
 # without OpenMP.  -fno-trapping-math: lets gcc if-convert the loops with a select
-# (merge) beside a division, which AVX2 cannot mask; the results are unchanged (no code
-# here relies on floating-point traps).
+# (merge) beside a division, which AVX2 cannot mask (no code here relies on
+# floating-point traps; vector lanes change the summation order, i.e. the round-off).
 fflags += fc.get_supported_arguments(['-funroll-loops', '-fopenmp-simd', '-fno-trapping-math'])
 
 omp = dependency('openmp', language: 'fortran', required: get_option('openmp'))
