@@ -21,15 +21,14 @@ fc = meson.get_compiler('fortran')
 fflags = ['-fno-range-check']
 if get_option('native')
   fflags += fc.get_supported_arguments(['-march=native'])
-  # gcc's tuning for AMD Zen 1 (what -march=native gives there) prefers 128-bit vectors;
-  # 256-bit ones made the dam break 1.15x faster on such a host (docs/performance.md).
-  # Most other x86 tunings prefer 256 bits already; other targets drop the flag.
-  fflags += fc.get_supported_arguments(['-mprefer-vector-width=256'])
 endif
 # -fopenmp-simd: the pair loops' !$omp simd directives (vectorised reductions) also
 # without OpenMP.  -fno-trapping-math: lets gcc if-convert the loops with a select
 # (merge) beside a division, which AVX2 cannot mask (no code here relies on
 # floating-point traps; vector lanes change the summation order, i.e. the round-off).
+# -mprefer-vector-width=256 (gcc's Zen 1 tuning prefers 128 bits) was another 1.15x on a
+# Zen 1 host but raised the still-water test's max |u| to 0.055 m/s, over issue 2's limit
+# of 0.044; left out (docs/performance.md).
 fflags += fc.get_supported_arguments(['-funroll-loops', '-fopenmp-simd', '-fno-trapping-math'])
 
 omp = dependency('openmp', language: 'fortran', required: get_option('openmp'))
