@@ -29,11 +29,11 @@ module sph_forces
   real(dp) :: dt_sound = 0.0_dp    !< h / (c_max + h sigma)
 
   ! per-particle factors of the pair terms, computed once per evaluation
-  real(dp), allocatable :: tx(:), txz_(:), tz(:)  !< SPS stress / rho (tau/rho^2)
   ! The partner data of the pair loop packed per particle (x, z, u, w, rho, p, m, c: one
   ! 64-byte record), refreshed at each evaluation: a partner's data is then one cache line
   ! read with scalar loads, instead of 8 vector gathers from 8 arrays (slow on CPUs whose
-  ! gathers are microcoded, e.g. AMD Zen 1/2), and the SPS stresses likewise.
+  ! gathers are microcoded, e.g. AMD Zen 1/2); likewise the SPS stresses divided by rho
+  ! (tau/rho^2 with the stored tau = tau/rho), rec_sps(1:3, i) = (xx, xz, zz).
   integer, parameter :: NREC = 8
   real(dp), allocatable :: rec(:, :), rec_sps(:, :)
 
@@ -42,18 +42,17 @@ contains
   !> Work arrays of the pair loop (once per particle count; called by the API set-up).
   subroutine forces_setup(n)
     integer, intent(in) :: n
-    if (allocated(tx)) then
-      if (size(tx) == n) return
-      deallocate(tx, txz_, tz, rec, rec_sps)
+    if (allocated(rec)) then
+      if (size(rec, 2) == n) return
+      deallocate(rec, rec_sps)
     end if
-    allocate(tx(n), txz_(n), tz(n), rec(NREC, n), rec_sps(4, n))
+    allocate(rec(NREC, n), rec_sps(3, n))
   end subroutine forces_setup
 
   !> Bytes allocated by the work arrays of the pair loop.
   real(dp) function forces_memory() result(bytes)
     bytes = 0.0_dp
-    if (allocated(tx)) bytes = 8.0_dp * (size(tx) + size(txz_) + size(tz) + size(rec) &
-                                         + size(rec_sps))
+    if (allocated(rec)) bytes = 8.0_dp * (size(rec) + size(rec_sps))
   end function forces_memory
 
   !> Evaluate all rates at the current positions. status /= 0 if some particle has more
@@ -78,11 +77,9 @@ contains
       rec(1, i) = ps%x(i); rec(2, i) = ps%z(i); rec(3, i) = ps%u(i); rec(4, i) = ps%w(i)
       rec(5, i) = ps%rho(i); rec(6, i) = ps%p(i); rec(7, i) = ps%mass(i); rec(8, i) = ps%cs(i)
       if (sps) then
-        tx(i) = ps%txx(i) / ps%rho(i)
-        txz_(i) = ps%txz(i) / ps%rho(i)
-        tz(i) = ps%tzz(i) / ps%rho(i)
-        rec_sps(1, i) = tx(i); rec_sps(2, i) = txz_(i); rec_sps(3, i) = tz(i)
-        rec_sps(4, i) = 0.0_dp
+        rec_sps(1, i) = ps%txx(i) / ps%rho(i)
+        rec_sps(2, i) = ps%txz(i) / ps%rho(i)
+        rec_sps(3, i) = ps%tzz(i) / ps%rho(i)
       end if
     end do
     !$omp end do
@@ -308,7 +305,7 @@ contains
       c_lam = 4.0_dp * cfg%nu
       if (sps) then
         dudx = 0.0_dp; dudz = 0.0_dp; dwdx = 0.0_dp; dwdz = 0.0_dp
-        txi = tx(i); txzi = txz_(i); tzi = tz(i)
+        txi = rec_sps(1, i); txzi = rec_sps(2, i); tzi = rec_sps(3, i)
         !$omp simd private(mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
         !$omp&             fxk, fzk, volj, sx, sxz_, sz, d2, rj2, dall) &
         !$omp&     reduction(+: ax, az, drho, dudx, dudz, dwdx, dwdz) reduction(max: sig)
