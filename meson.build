@@ -26,9 +26,9 @@ endif
 # without OpenMP.  -fno-trapping-math: lets gcc if-convert the loops with a select
 # (merge) beside a division, which AVX2 cannot mask (no code here relies on
 # floating-point traps; vector lanes change the summation order, i.e. the round-off).
-# -mprefer-vector-width=256 (gcc's Zen 1 tuning prefers 128 bits) was another 1.15x on a
-# Zen 1 host but raised the still-water test's max |u| to 0.055 m/s, over issue 2's limit
-# of 0.044; left out (docs/performance.md).
+# The vector width is left to -march=native: gcc's Zen 1 tuning picks 2 lanes, its Zen 3
+# and Zen 4 tunings 4 (1.3x faster on a Zen 3 than 2 lanes there); results differ between
+# the two in round-off only (docs/performance.md).
 fflags += fc.get_supported_arguments(['-funroll-loops', '-fopenmp-simd', '-fno-trapping-math'])
 
 omp = dependency('openmp', language: 'fortran', required: get_option('openmp'))

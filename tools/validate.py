@@ -177,7 +177,7 @@ def second_order(dp: float, threads: int) -> dict:
     ax[1].legend(fontsize=7)
     ax[0].set_title(f"H = {H} m, T = {T} s, d = {D} m, dp = {dp:g} m, window {SO_WINDOW[0]:g}-{SO_WINDOW[1]:g} s")
     fig.tight_layout()
-    fig.savefig(FIGS / "second_order_harmonics.png", dpi=110)
+    fig.savefig(FIGS / f"second_order_harmonics_dp{dp:g}.png", dpi=110)
     plt.close(fig)
     return out
 
@@ -380,8 +380,11 @@ def write_report(gen: dict | None, bw: dict | None, so: dict | None = None, ot: 
     if bw is not None:
         results["breakwater"] = {k: v for k, v in bw.items() if k != "table"}
         (DOCS / "validation" / "breakwater_table.txt").write_text(bw["table"])
-    if so is not None:
-        results["second_order"] = so
+    if so is not None:                  # kept per dp; the report leads with the finest
+        results[f"second_order_dp{so['dp']:g}"] = so
+    so_runs = sorted((v for k, v in results.items() if k.startswith("second_order_dp")), key=lambda r: r["dp"])
+    if so_runs:
+        results["second_order"] = so_runs[0]
     if ot is not None:
         results["overtopping"] = ot
     if irr is not None:
@@ -443,7 +446,13 @@ def write_report(gen: dict | None, bw: dict | None, so: dict | None = None, ot: 
                   f"| misfit of the two-wave model (rms, of rms second harmonic) | {100 * f1['residual']:.0f} % | {100 * f2['residual']:.0f} % |",
                   "", f"**Free second harmonic, first-order / second-order paddle: {s['free_ratio']:.1f}** "
                   "(criterion: at least 3).  Figure: "
-                  "[second_order_harmonics.png](validation/figures/second_order_harmonics.png).", ""]
+                  f"[second_order_harmonics_dp{s['dp']:g}.png](validation/figures/second_order_harmonics_dp{s['dp']:g}.png).", ""]
+        for c in so_runs[1:]:
+            lines += [f"The same pair at dp = {c['dp']:g} m: free second harmonic "
+                      f"{1000 * c['first']['free_amplitude']:.2f} mm (first order) and "
+                      f"{1000 * c['second']['free_amplitude']:.2f} mm (second order), factor "
+                      f"**{c['free_ratio']:.1f}**; model misfit {100 * c['first']['residual']:.0f} % / "
+                      f"{100 * c['second']['residual']:.0f} %.", ""]
     o = results.get("overtopping")
     if o:
         n_win = sum(1 for t0 in o["event_start"] if o["window"][0] <= t0 < o["window"][1])
