@@ -160,15 +160,15 @@ contains
     !      kernel, whose division is better off in its own loop).
     ih = 1.0_dp / h
     kernel_done = .true.
-    ! the copy is kept scalar: one record (cache line) per partner
-    !GCC$ novector
+    ! one record (cache line) per partner.  gcc vectorises the copy by loading the lanes
+    ! one by one and storing whole vectors: on a Zen 3 1.2x faster than scalar stores
+    ! (docs/performance.md); the values copied are the same either way
     do k = 1, ns
       j = nl(nl0 + k)
       xs(k) = rec(1, j); zs(k) = rec(2, j); us(k) = rec(3, j); wsv(k) = rec(4, j)
       rhos(k) = rec(5, j); ps_(k) = rec(6, j); ms(k) = rec(7, j); css(k) = rec(8, j)
     end do
     if (sps) then
-      !GCC$ novector
       do k = 1, ns
         j = nl(nl0 + k)
         txs(k) = rec_sps(1, j); txzs(k) = rec_sps(2, j); tzs(k) = rec_sps(3, j)
