@@ -419,11 +419,14 @@ def run_sweep(case_path: str | Path, varies: list[tuple[str, list[str]]],
     else:
         n = workers or min(len(todo), os.cpu_count() or 1)
         # one thread per worker process: each process holds one Fortran particle set; no
-        # dashboard (it would need bokeh and a free port 8787)
+        # dashboard (it would need bokeh and a free port 8787).  Worker logs up to ERROR are
+        # silenced: on Ctrl-C a worker can outlive the scheduler by a heartbeat and log its
+        # failed heartbeat with a traceback; a run's own failure reaches the sweep's row
+        # through its future (KilledWorker or the run's exception)
         with _workers_ignore_sigint():
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    scheduler_kwargs={"dashboard": False}, dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.CRITICAL)
         client = Client(cluster)
         where = f"a local cluster of {n} worker process(es)"
     t_start = _time.perf_counter()
