@@ -43,9 +43,10 @@ def test_still_water_tank(boundary):
     res = run.run(callback=check)
     assert res.status == "completed", res.message
     f = e.kind == 0
-    umax = np.hypot(e.u[f], e.w[f]).max()
+    speed = np.hypot(e.u[f], e.w[f])
+    umax = speed.max()
     assert umax < 0.02 * math.sqrt(g * d), f"max |u| = {umax:.4f} m/s"
-    u99 = np.percentile(np.hypot(e.u[f], e.w[f]), 99)
+    u99 = np.percentile(speed, 99)
     assert u99 < 0.01 * math.sqrt(g * d), f"99th percentile of |u| = {u99:.4f} m/s"
     assert max(crossed) == 0 and e.statistics().dropped == 0
     # bottom pressure: the fluid row next to the bed against rho g (d - z)

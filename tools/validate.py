@@ -384,7 +384,7 @@ def write_report(gen: dict | None, bw: dict | None, so: dict | None = None, ot: 
         results[f"second_order_dp{so['dp']:g}"] = so
     so_runs = sorted((v for k, v in results.items() if k.startswith("second_order_dp")), key=lambda r: r["dp"])
     if so_runs:
-        results["second_order"] = so_runs[0]
+        results.pop("second_order", None)   # the record of before the per-dp keys
     if ot is not None:
         results["overtopping"] = ot
     if irr is not None:
@@ -424,7 +424,7 @@ def write_report(gen: dict | None, bw: dict | None, so: dict | None = None, ot: 
                   f"| mean free surface at the paddle gauge | {a['mean_eta_paddle']:.4f} m | {n['mean_eta_paddle']:.4f} m | 0.001 m |",
                   "", "Figures: " + ", ".join(f"[{p.name}](validation/figures/{p.name})" for p in sorted(FIGS.glob("*.png"))),
                   "", "Full analysis table: [breakwater_table.txt](validation/breakwater_table.txt).", ""]
-    s = results.get("second_order")
+    s = so_runs[0] if so_runs else None
     if s:
         f1, f2 = s["first"], s["second"]
         lines += ["## 3. Second-order generation (Madsen 1971)", "",
