@@ -323,6 +323,57 @@ def mansard_funke(eta, x, dt: float, depth: float, band=None, g: float = G) -> S
                    "near-singular gauge spacing")
 
 
+def calibration_gains(eta, x, dt: float, depth: float, wave, t0: float, max_gain: float = 2.0,
+                      min_share: float = 0.1, g: float = G) -> list[list[float]]:
+    """The flume's calibration of an irregular wave from a run: [[f_i, G_i], ...].
+
+    eta: (P, n) records at the separation gauges x (P >= 3) starting at t0 and sampled
+    every dt, over a whole number of the wave's repeat periods (``wave.repeat_period``,
+    so that each component sits on a Fourier bin).  The incident wave is separated
+    (Mansard & Funke) from the records and from the target (the wave without gains at
+    the same gauges and times); each component's new gain is its old gain times the
+    target's amplitude over the measured one, clipped to [1/max_gain, max_gain].  Components
+    whose target amplitude is below ``min_share`` of the largest (1 % of its energy at 0.1)
+    keep their old gain: there the measured spectrum is mostly noise.  As in a
+    laboratory, a second run with these gains makes the target spectrum at the gauges if
+    the flume is linear enough; the loss is measured where the gauges are.
+    """
+    from dataclasses import replace
+    if wave.repeat_period is None:
+        raise ValueError("calibration needs a wave with a repeat period (wave.repeat_period)")
+    eta = _record("eta", eta, 2)
+    n = eta.shape[1]
+    periods = n * dt / wave.repeat_period
+    if abs(periods - round(periods)) > 1e-6 * max(1.0, periods) or round(periods) < 1:
+        raise ValueError(f"the record is {n * dt:g} s long: it must be a whole number of repeat "
+                         f"periods ({wave.repeat_period:g} s)")
+    if not (np.isfinite(max_gain) and max_gain > 1):
+        raise ValueError(f"max_gain must be > 1, got {max_gain!r}")
+    t = t0 + dt * np.arange(n)
+    nominal = replace(wave, gains=())
+    target = np.vstack([nominal.elevation(xx, t) for xx in np.asarray(x, dtype=float)])
+    f_c = nominal.frequencies
+    band = (f_c[0] - 0.25 / wave.repeat_period, f_c[-1] + 0.25 / wave.repeat_period)
+    meas = mansard_funke(eta, x, dt, depth, band=band, g=g)
+    tgt = mansard_funke(target, x, dt, depth, band=band, g=g)
+    out = []
+    a_max = float(np.max(nominal.amplitudes))
+    for fi, gi, ai in zip(f_c, wave.gain, nominal.amplitudes):
+        if ai < min_share * a_max:
+            out.append([float(fi), float(gi)])
+            continue
+        jm, jt = np.argmin(np.abs(meas.freq - fi)), np.argmin(np.abs(tgt.freq - fi))
+        if abs(meas.freq[jm] - fi) > 0.25 * meas.df or abs(tgt.freq[jt] - fi) > 0.25 * tgt.df:
+            continue                      # excluded (near-singular gauge spacing) at this frequency
+        a_m, a_t = abs(meas.Z_I[jm]), abs(tgt.Z_I[jt])
+        if a_m <= 0:
+            continue
+        out.append([float(fi), float(np.clip(gi * a_t / a_m, 1.0 / max_gain, max_gain))])
+    if not out:
+        raise ValueError("no component could be calibrated")
+    return out
+
+
 # ----------------------------------------------------------------------------------
 # Goda & Suzuki (1976)
 # ----------------------------------------------------------------------------------

@@ -173,6 +173,8 @@ class Wave:
     gamma: float = spec(3.3, doc="JONSWAP peak enhancement", gt=0.0)
     seed: int = spec(1, doc="random phases seed (irregular)")
     components: int = spec(200, doc="number of spectral components (irregular)", ge=1)
+    gains: list = spec(factory=list, doc="irregular: calibration [[f (Hz), gain], ...], the piston signal and the absorber's target of each component times the gain (linear in f; see pysph-driver calibrate)")
+    repeat_period: float | None = spec(None, unit="s", doc="irregular: components on the harmonics n / T_R of this period, so the signal repeats every T_R (analyse whole periods); replaces components", gt=0.0)
     second_order: bool = spec(False, doc="Madsen (1971) second-order piston motion and Stokes bound harmonic (regular waves, piston; Ursell number below 8 pi^2/3)")
     allow_breaking: bool = spec(False, doc="accept a target wave above the breaking limit (a warning instead of an error)")
 
@@ -595,6 +597,21 @@ def validate_case(case: Case) -> None:
                         "the steepness and above H/L = %.2f leaves much of the free second harmonic "
                         "(about half at H/L = 0.053, docs/validation.md section 3)", src, wave.steepness,
                         waves.STEEPNESS_WARN_SECOND_ORDER)
+    if case.wave.gains:
+        gains = [_numbers(g, 2, f"wave.gains[{i}]", src) for i, g in enumerate(case.wave.gains)]
+        if case.wave.type != "irregular":
+            raise InputError("calibration gains are for irregular waves", src, key="wave.gains")
+        if any(b[0] <= a[0] for a, b in zip(gains, gains[1:])) or any(g[1] <= 0 or g[0] <= 0 for g in gains):
+            raise InputError("need increasing frequencies > 0 and gains > 0", src, key="wave.gains")
+        case.wave.gains = gains
+    if case.wave.type == "irregular" and pa.type != "none" and case.wave.repeat_period is not None:
+        from . import waves
+        try:                              # the harmonics of the repeat period must cover the band
+            waves.discretise_spectrum(case.wave.spectrum, case.wave.hs, case.wave.tp, 0.5 / case.wave.tp,
+                                      3.0 / case.wave.tp, case.wave.components, case.wave.gamma,
+                                      case.wave.repeat_period)
+        except ValueError as e:
+            raise InputError(str(e), src, key="wave.repeat_period") from None
     if case.wave.second_order and not (pa.type == "piston" and not pa.strokes
                                        and case.wave.type == "regular"):
         raise InputError("second-order generation (Madsen 1971) is for a piston making regular "

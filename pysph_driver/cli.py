@@ -116,6 +116,14 @@ def _build_parser() -> argparse.ArgumentParser:
     o.add_argument("--hm0", type=_positive_float,
                    help="incident wave height for EurOtop (m; default: the case's target H or Hs)")
 
+    k = sub.add_parser("calibrate", help="the flume's calibration gains of an irregular wave from a run "
+                       "(incident spectrum at the separation gauges against the target)")
+    k.add_argument("run", help="run.h5 (or its directory) of an irregular wave with wave.repeat_period")
+    k.add_argument("--start", type=float, required=True, metavar="T0",
+                   help="start of the window (s): after the ramp, once every component has reached the gauges")
+    k.add_argument("--periods", type=int, default=1, help="repeat periods in the window (default 1)")
+    k.add_argument("--max-gain", type=float, default=2.0, help="gains are clipped to [1/G, G] (default 2)")
+
     v = sub.add_parser("export-vtk", help="write the particle snapshots as VTK (.vtu + .pvd) for ParaView",
                        description="One .vtu per snapshot (points (x, 0, z); velocity, pressure, density, "
                                    "kind as point data) and a .pvd time series to open in ParaView.")
@@ -298,6 +306,45 @@ def _cmd_overtopping(args) -> int:
     return EXIT_OK
 
 
+def _cmd_calibrate(args) -> int:
+    import numpy as np
+    from .analysis import calibration_gains
+    from .case import bed_height
+    from .output import RunFile
+    from .paddle import target_wave
+    run = _existing_run(args.run)
+    with RunFile(run) as rf:
+        case = rf.case()
+        t, x, eta = rf.gauges()
+    wv = case.wave
+    if wv.type != "irregular" or wv.repeat_period is None:
+        raise InputError("calibration needs an irregular wave with wave.repeat_period", str(run), key="wave")
+    sep = list(case.probes.separation_gauges)
+    if len(sep) < 3:
+        raise InputError("calibration needs three separation gauges (probes.separation_gauges)", str(run))
+    if args.periods < 1:
+        raise InputError("--periods must be >= 1", "command line")
+    dt = case.time.probe_interval
+    n = int(round(args.periods * wv.repeat_period / dt))
+    t1 = args.start + n * dt
+    if args.start < t[0] or t1 > t[-1] + 1e-9:
+        raise InputError(f"the window {args.start:g}-{t1:g} s is outside the record "
+                         f"({t[0]:g}-{t[-1]:g} s)", "command line")
+    tu = args.start + dt * np.arange(n)
+    rows = [i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in sep)]
+    E = np.vstack([np.interp(tu, t, eta[i]) for i in rows])
+    try:
+        depth = case.water.still_water_depth - bed_height(case.flume.bed, float(x[rows[0]]))
+        gains = calibration_gains(E, np.asarray(x)[rows], dt, depth,
+                                  target_wave(case), args.start, max_gain=args.max_gain, g=case.physics.g)
+    except ValueError as e:
+        raise InputError(str(e), str(run)) from None
+    print("# [wave] calibration from " + str(run) + f", {args.start:g}-{t1:g} s, gauges "
+          + ", ".join(f"{x[i]:g}" for i in rows) + " m")
+    print("gains = [" + ", ".join(f"[{f:.5f}, {gv:.4f}]" for f, gv in gains) + "]")
+    return EXIT_OK
+
+
 def _cmd_export_vtk(args) -> int:
     from .vtk_export import export_vtk
     files, pvd = export_vtk(args.run, args.dir, prefix=args.prefix, every=args.every,
@@ -351,6 +398,7 @@ def _cmd_bench(args) -> int:
 HANDLERS = {"run": _cmd_run, "export-csv": _cmd_export_csv, "convert": _cmd_convert,
             "compare": _cmd_compare, "analyse": _cmd_analyse, "bench": _cmd_bench,
             "overtopping": _cmd_overtopping,
+            "calibrate": _cmd_calibrate,
             "export-vtk": _cmd_export_vtk, "animate": _cmd_animate, "sweep": _cmd_sweep}
 
 

@@ -291,7 +291,8 @@ def target_wave(case):
     if wv.type == "irregular":
         return waves.IrregularWave(hs=wv.hs, tp=wv.tp, depth=depth, spectrum=wv.spectrum,
                                    gamma=wv.gamma, seed=wv.seed, n_components=wv.components,
-                                   ramp_duration=wv.ramp, g=case.physics.g)
+                                   ramp_duration=wv.ramp, repeat_period=wv.repeat_period,
+                                   gains=tuple(map(tuple, wv.gains)), g=case.physics.g)
     return waves.RegularWave(height=wv.height, period=wv.period, depth=depth, g=case.physics.g,
                              ramp_duration=wv.ramp, phase=wv.phase, second_order=wv.second_order)
 

@@ -442,25 +442,39 @@ _SPECTRA = {"jonswap": jonswap, "pm": pierson_moskowitz}
 
 
 def discretise_spectrum(spectrum: str, hs: float, tp: float, f_min: float, f_max: float,
-                        n_components: int, gamma: float = 3.3
+                        n_components: int, gamma: float = 3.3, repeat_period: float | None = None
                         ) -> tuple[np.ndarray, float, np.ndarray]:
     """Equal-width discretisation of a spectrum on [f_min, f_max].
 
     Component frequencies are the midpoints f_i = f_min + (i + 1/2) df,
-    df = (f_max - f_min) / n.  The densities are rescaled so that
+    df = (f_max - f_min) / n.  With ``repeat_period`` T_R (s) they are instead the
+    harmonics n / T_R inside [f_min, f_max] (df = 1 / T_R, ``n_components`` unused): the
+    signal then repeats every T_R, as a laboratory wave maker's does, and a record of a
+    whole number of repeat periods has every component on a Fourier bin (no leakage,
+    4 sqrt(m0) = Hs over the record).  The densities are rescaled so that
     sum_i S_i df = Hs^2 / 16, i.e. 4 sqrt(m0) = Hs *exactly over the discretised
     band* (energy outside [f_min, f_max] is redistributed proportionally).
     Returns (f, df, S).
     """
     if spectrum not in _SPECTRA:
         raise ValueError(f"unknown spectrum {spectrum!r}; expected 'jonswap' or 'pm'")
-    if int(n_components) != n_components or n_components < 1:
-        raise ValueError(f"n_components must be a positive integer, got {n_components!r}")
     if not (np.isfinite(f_min) and np.isfinite(f_max) and 0 < f_min < f_max):
         raise ValueError(f"need 0 < f_min < f_max (Hz), got f_min={f_min!r}, f_max={f_max!r}")
-    n = int(n_components)
-    df = (f_max - f_min) / n
-    f = f_min + (np.arange(n) + 0.5) * df
+    if repeat_period is None:
+        if int(n_components) != n_components or n_components < 1:
+            raise ValueError(f"n_components must be a positive integer, got {n_components!r}")
+        n = int(n_components)
+        df = (f_max - f_min) / n
+        f = f_min + (np.arange(n) + 0.5) * df
+    else:
+        T = float(repeat_period)
+        if not (np.isfinite(T) and T > 0):
+            raise ValueError(f"repeat period must be finite and > 0 (s), got {repeat_period!r}")
+        df = 1.0 / T
+        f = np.arange(np.ceil(f_min * T - 1e-9), np.floor(f_max * T + 1e-9) + 1) * df
+        if f.size < 3:
+            raise ValueError(f"repeat period {T:g} s leaves {f.size} harmonics in [{f_min:g}, {f_max:g}] Hz; "
+                             f"need at least 3 (a longer repeat period)")
     S = np.asarray(jonswap(f, hs, tp, gamma) if spectrum == "jonswap"
                    else pierson_moskowitz(f, hs, tp), dtype=float)
     m0 = float(np.sum(S) * df)
@@ -485,8 +499,9 @@ class IrregularWave:
         U_b       = ramp(t) sum_i omega_i A_i cos(omega_i t + phi_i)
         eta(x, t) = ramp(t) sum_i a_i cos(k_i x - omega_i t - phi_i)
 
-    Defaults: f_min = 0.5/Tp, f_max = 3/Tp, 200 components (see
-    :func:`discretise_spectrum` for the Hs normalisation).
+    Defaults: f_min = 0.5/Tp, f_max = 3/Tp, 200 components, or with repeat_period the
+    harmonics of that period in the band (see :func:`discretise_spectrum` for the Hs
+    normalisation).
     """
 
     hs: float
@@ -499,6 +514,8 @@ class IrregularWave:
     f_min: float | None = None
     f_max: float | None = None
     ramp_duration: float = 0.0
+    repeat_period: float | None = None
+    gains: tuple = ()                 # ((f, gain), ...): calibration of the flume, see amplitudes
     g: float = G
 
     def __post_init__(self) -> None:
@@ -510,6 +527,12 @@ class IrregularWave:
         ramp(0.0, self.ramp_duration)
         if self.spectrum == "jonswap" and not (np.isfinite(self.gamma) and self.gamma >= 1):
             raise ValueError(f"JONSWAP gamma must be >= 1, got {self.gamma!r}")
+        if self.gains:
+            fg = np.asarray(self.gains, dtype=float)
+            if fg.ndim != 2 or fg.shape[1] != 2 or not np.all(np.isfinite(fg)):
+                raise ValueError("gains must be pairs [frequency (Hz), gain]")
+            if np.any(np.diff(fg[:, 0]) <= 0) or np.any(fg[:, 1] <= 0):
+                raise ValueError("gains need increasing frequencies and gains > 0")
         _ = self.frequencies  # validates the band and n_components
 
     @functools.cached_property
@@ -517,7 +540,7 @@ class IrregularWave:
         f_min = 0.5 / self.tp if self.f_min is None else float(self.f_min)
         f_max = 3.0 / self.tp if self.f_max is None else float(self.f_max)
         return discretise_spectrum(self.spectrum, self.hs, self.tp, f_min, f_max,
-                                   self.n_components, self.gamma)
+                                   self.n_components, self.gamma, self.repeat_period)
 
     @property
     def frequencies(self) -> np.ndarray:
@@ -535,8 +558,24 @@ class IrregularWave:
 
     @functools.cached_property
     def amplitudes(self) -> np.ndarray:
-        """a_i = sqrt(2 S_i df) (m); sum a_i^2 / 2 = Hs^2 / 16."""
-        return np.sqrt(2.0 * self.spectral_density * self.df)
+        """a_i = G(f_i) sqrt(2 S_i df) (m); without gains sum a_i^2 / 2 = Hs^2 / 16.
+
+        G is the calibration of the flume (``gains``, linear in f between the given
+        points, held at the end values outside them; 1 when none are given): the
+        laboratory's correction of the wave maker's signal by the ratio of the target to
+        the measured amplitude at a gauge, which makes up for what the flume loses between
+        the paddle and that gauge.  It multiplies the paddle's motion and the absorber's
+        target alike (the absorber must not take the extra wave for a reflected one).
+        """
+        return self.gain * np.sqrt(2.0 * self.spectral_density * self.df)
+
+    @functools.cached_property
+    def gain(self) -> np.ndarray:
+        """G(f_i), the calibration gain of each component (1 without gains)."""
+        if not self.gains:
+            return np.ones(self.frequencies.size)
+        fg = np.asarray(self.gains, dtype=float)
+        return np.interp(self.frequencies, fg[:, 0], fg[:, 1])
 
     @functools.cached_property
     def phases(self) -> np.ndarray:
@@ -565,7 +604,7 @@ class IrregularWave:
 
     @property
     def hm0(self) -> float:
-        """4 sqrt(m0) of the discretised spectrum (= hs)."""
+        """4 sqrt(m0) of the generated components (= hs without gains)."""
         return 4.0 * float(np.sqrt(np.sum(self.amplitudes**2) / 2.0))
 
     @property

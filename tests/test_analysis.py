@@ -334,3 +334,36 @@ def test_second_harmonics_needs_a_span_of_the_beat():
         second_harmonics(eta, [1.0, 1.05, 1.1], 0.01, 1.3, 0.266, (1.0, 4.0))
     with pytest.raises(ValueError, match="window"):
         second_harmonics(eta, [0.5, 1.5, 2.5], 0.01, 1.3, 0.266, (1.0, 1.5))
+
+
+def test_calibration_gains_make_up_a_known_loss():
+    # a flume that keeps 80 % of every component's amplitude up to 1 Hz and 60 % above,
+    # with a wall reflecting 30 % of it: the gains are 1/0.8 and 1/0.6 where the spectrum
+    # holds energy, and the wave with them makes 1/0.8 (1/0.6) of the nominal amplitudes
+    from dataclasses import replace
+    from pysph_driver.analysis import calibration_gains
+    from pysph_driver.waves import IrregularWave, wavenumber
+    d, T_R = 0.266, 19.5
+    wave = IrregularWave(hs=0.08, tp=1.3, depth=d, seed=1, repeat_period=T_R)
+    keep = np.where(wave.frequencies <= 1.0, 0.8, 0.6)
+    x = np.array([0.6, 0.79, 1.05])
+    t = 5.8 + 0.01 * np.arange(1950)
+    k = wave.k
+    eta = np.zeros((3, t.size))
+    for a, kk, om, ph, r in zip(wave.amplitudes, k, wave.omega, wave.phases, keep):
+        for p, xx in enumerate(x):
+            eta[p] += r * a * (np.cos(kk * xx - om * t - ph) + 0.3 * np.cos(kk * (16.0 - xx) - om * t - ph))
+    gains = np.array(calibration_gains(eta, x, 0.01, d, wave, t0=5.8))
+    np.testing.assert_allclose(gains[:, 0], wave.frequencies)
+    strong = wave.amplitudes >= 0.1 * wave.amplitudes.max()
+    np.testing.assert_allclose(gains[strong, 1], 1.0 / keep[strong], rtol=1e-6)
+    np.testing.assert_array_equal(gains[~strong, 1], 1.0)
+    gained = replace(wave, gains=tuple(map(tuple, gains)))
+    np.testing.assert_allclose(gained.amplitudes[strong] * keep[strong], wave.amplitudes[strong], rtol=1e-6)
+    np.testing.assert_allclose(gained.paddle_amplitudes / wave.paddle_amplitudes, gained.gain)
+    # a second iteration, on a run of the gained wave that made the target, keeps its gains
+    at_target = np.vstack([wave.elevation(xx, t) for xx in x])
+    again = np.array(calibration_gains(at_target, x, 0.01, d, gained, t0=5.8))
+    np.testing.assert_allclose(again[strong, 1], gained.gain[strong], rtol=1e-6)
+    with pytest.raises(ValueError, match="whole number"):
+        calibration_gains(eta[:, :1000], x, 0.01, d, wave, t0=5.8)

@@ -51,6 +51,24 @@ def test_second_order_outside_madsens_range(tmp_path):
     _check_refused(tmp_path, p, "wave.second_order", "Ursell number", "50.6")
 
 
+def test_irregular_repeat_period_too_short(tmp_path):
+    # T_R = 1 s has one harmonic (1 Hz) in [0.5/Tp, 3/Tp] = [0.38, 2.31] Hz
+    text = (CASES / "breakwater.toml").read_text().replace('type = "regular"', 'type = "irregular"')
+    p = _write(tmp_path, "rp.toml", text.replace("ramp = 2.6", "ramp = 2.6\nrepeat_period = 1.0"))
+    _check_refused(tmp_path, p, "wave.repeat_period", "harmonics")
+
+
+@pytest.mark.parametrize("wave_type, gains, text", [
+    ("irregular", "[[0.5, 1.2], [0.4, 1.1]]", "increasing"),
+    ("irregular", "[[0.5, -1.0]]", "gains > 0"),
+    ("irregular", "[[0.5]]", "wave.gains[0]"),
+    ("regular", "[[0.5, 1.2]]", "irregular waves")])
+def test_calibration_gains_refused(tmp_path, wave_type, gains, text):
+    src = (CASES / "breakwater.toml").read_text().replace('type = "regular"', f'type = "{wave_type}"')
+    p = _write(tmp_path, "gains.toml", src.replace("ramp = 2.6", f"ramp = 2.6\ngains = {gains}"))
+    _check_refused(tmp_path, p, "wave.gains", text)
+
+
 @pytest.mark.parametrize("height, period, warned", [(0.10, 1.3, True), (0.062, 1.6, False)])
 def test_second_order_warns_for_steep_waves(caplog, height, period, warned):
     # the two cases of docs/validation.md section 3, both at Ursell number 19: H/L = 0.053

@@ -305,6 +305,36 @@ def test_irregular_components_and_signals():
     np.testing.assert_allclose(ramped.paddle_position(t), ramp(t, 6.0) * wave.paddle_position(t))
 
 
+def test_irregular_repeat_period_puts_every_component_on_a_bin():
+    # harmonics of T_R = 15 Tp inside [0.5/Tp, 3/Tp]: the 8th to the 45th
+    wave = IrregularWave(hs=0.08, tp=T_REF, depth=D_REF, seed=1, repeat_period=15 * T_REF)
+    n = np.round(wave.frequencies * 15 * T_REF)
+    np.testing.assert_allclose(wave.frequencies * 15 * T_REF, n, atol=1e-9)
+    assert (n[0], n[-1], wave.frequencies.size) == (8, 45, 38)
+    assert wave.peak_period_discrete == pytest.approx(T_REF, rel=1e-12)
+    assert wave.hm0 == pytest.approx(0.08, rel=1e-12)
+    # any record of one repeat period: the signal repeats, Hm0 = Hs and the peak is 1/Tp,
+    # with no leakage (the default 200 midpoint components over 19.5 s miss both)
+    t = 7.3 + 0.01 * np.arange(1950)
+    eta = wave.elevation(0.8, t)
+    np.testing.assert_allclose(wave.elevation(0.8, t + 15 * T_REF), eta, atol=1e-12)
+    Z = np.fft.rfft(eta) / t.size
+    assert 4 * np.sqrt(np.sum(2 * np.abs(Z[1:]) ** 2)) == pytest.approx(0.08, rel=1e-9)
+    f = np.fft.rfftfreq(t.size, 0.01)
+    assert 1 / f[np.argmax(np.abs(Z))] == pytest.approx(T_REF, rel=1e-9)
+    loose = IrregularWave(hs=0.08, tp=T_REF, depth=D_REF, seed=1).elevation(0.8, t)
+    assert abs(4 * np.std(loose) / 0.08 - 1) > 0.01
+    with pytest.raises(ValueError, match="harmonics"):
+        IrregularWave(hs=0.08, tp=T_REF, depth=D_REF, repeat_period=1.0)
+    # a case's wave.repeat_period reaches the paddle's target
+    from conftest import CASES
+    from pysph_driver.case import case_from_text
+    from pysph_driver.paddle import target_wave
+    text = (CASES / "breakwater.toml").read_text().replace('type = "regular"', 'type = "irregular"')
+    case = case_from_text(text.replace("ramp = 2.6", "ramp = 2.6\nhs = 0.08\nrepeat_period = 19.5"), "rp.toml")
+    np.testing.assert_allclose(target_wave(case).frequencies, wave.frequencies)
+
+
 @pytest.mark.parametrize("bad", [dict(spectrum="bretschneider"), dict(hs=0.0), dict(tp=-1.0),
                                  dict(n_components=0), dict(f_min=2.0, f_max=1.0),
                                  dict(gamma=0.2)])
