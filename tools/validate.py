@@ -24,7 +24,7 @@ docs/validation.md and docs/validation/figures/.  Each run is skipped when its r
 already complete, so an interrupted validation resumes.
 
 usage: python tools/validate.py [--only generation|breakwater|second_order|overtopping|irregular|density] [--tmax 40] [--dp 0.01] [--threads N]
-       [--so-dp 0.01] [--so-case both|steep|mild] [--so-control none|absorbing] [--ot-dp 0.01] [--irr-dp 0.02]
+       [--so-dp 0.01] [--so-case both|steep|mild] [--so-control none|absorbing] [--ot-dp 0.01] [--irr-dp 0.02 [--irr-calibrated]]
 """
 from __future__ import annotations
 
@@ -268,18 +268,49 @@ def overtopping(dp: float, threads: int) -> dict:
 
 IRR_HS, IRR_TP = 0.08, 1.3
 IRR_SEP = (0.6, 0.79, 1.05)          # Mansard & Funke: x12 = L/10, x13 = L/4 at Tp
+IRR_RAMP = 2 * IRR_TP
+IRR_REPEAT = 15 * IRR_TP             # 19.5 s: 1/Tp is the 15th harmonic, so the peak is on a Fourier bin
+IRR_LENGTH = 8.0                     # the wall's reflection of the last waves takes 13 s back to the gauges
+IRR_ALONG = (2.0, 4.0, 6.0, 7.5)     # the wave height along the flume (damping), not analysed for the criteria
 
 
-def _irregular_case(length: float, dp: float, control: str, t_end: float, beach: bool,
-                    stop_time: float | None) -> str:
-    # a 1:10 beach at the end of the long flume dissipates most of the waves; the separation
-    # removes what it reflects
-    bed = [[0.0, 0.0], [length, 0.0]] if not beach else [[0.0, 0.0], [length - 3.0, 0.0], [length, 0.3]]
-    stop = f"stop_time = {stop_time}" if stop_time is not None else ""
+def _group_velocity(f: float) -> float:
+    from pysph_driver import waves
+    k = float(waves.wavenumber(1.0 / f, D))
+    return 2 * math.pi * f / k * 0.5 * (1 + 2 * k * D / math.sinh(2 * k * D))
+
+
+def irregular_windows() -> dict:
+    """The analysis windows of the wall flume, from the group velocities in the band.
+
+    Generation: one repeat period, from when the ramp is over and the slowest component of
+    the band (3/Tp) has passed the last separation gauge.  Absorption: the target stops at
+    the end of that window (tanh ramp-down of 2 Tp); from when the components up to 2/Tp
+    generated until then have passed the gauges (above 2/Tp the spectrum holds 2 % of the
+    energy) to when the wall's reflection of the last waves at the peak has come back, every
+    wave moving away from the paddle is its reflection of the waves the wall sends back,
+    which reach it for the first time.
+    """
+    x_last, x_first = max(IRR_SEP), min(IRR_SEP)
+    t0 = math.ceil(10 * (IRR_RAMP + x_last / _group_velocity(3.0 / IRR_TP))) / 10
+    stop = t0 + IRR_REPEAT
+    a0 = stop + IRR_RAMP + x_last / _group_velocity(2.0 / IRR_TP)
+    a1 = stop + (2 * IRR_LENGTH - x_first) / _group_velocity(1.0 / IRR_TP)
+    return {"generation": (t0, stop), "stop_time": stop,
+            "absorption": (math.floor(10 * a0 + 1) / 10, math.floor(10 * a1) / 10),
+            "t_end": math.ceil(a1) + 0.5}
+
+
+def _irregular_case(dp: float, control: str, gains: list | None = None) -> str:
+    """The wall flume; with gains (the flume's calibration) it runs only to the end of the
+    generation window."""
+    w = irregular_windows()
+    t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
+    calibration = "" if gains is None else "gains = [" + ", ".join(f"[{f:.5f}, {g:.4f}]" for f, g in gains) + "]"
     return f"""
-name = "irregular_flume"
+name = "irregular_wall_flume"
 [flume]
-bed = {bed}
+bed = [[0.0, 0.0], [{IRR_LENGTH}, 0.0]]
 height = 0.5
 left_wall = false
 [water]
@@ -293,7 +324,7 @@ boundary = "repulsive"
 sound_speed_coefficient = 12.0
 density_filter = "shepard"
 filter_every = 30
-filter_zones = [[{length - 3.4}, {length + 0.1}, -0.1, 0.6]]
+filter_zones = [[{IRR_LENGTH - 0.5}, {IRR_LENGTH + 0.1}, -0.1, 0.6]]
 [time]
 t_end = {t_end}
 probe_interval = 0.01
@@ -302,16 +333,19 @@ snapshot_interval = 2.0
 type = "piston"
 control = "{control}"
 [wave]
+{calibration}
 type = "irregular"
 hs = {IRR_HS}
 tp = {IRR_TP}
 spectrum = "jonswap"
 gamma = 3.3
 seed = 1
-ramp = {2 * IRR_TP}
-{stop}
+repeat_period = {IRR_REPEAT}
+ramp = {IRR_RAMP}
+stop_time = {w["stop_time"]}
 [probes]
 separation_gauges = {list(IRR_SEP)}
+gauges = {list(IRR_ALONG)}
 [checks]
 on_escape = "drop"
 """
@@ -323,49 +357,142 @@ def _separation(run_dir: Path, window):
     from pysph_driver.output import RunFile
     with RunFile(run_dir) as rf:
         t, x, eta = rf.gauges()
+    keep = [i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in IRR_SEP)]
+    x, eta = np.asarray(x)[keep], [eta[i] for i in keep]
     dt = 0.01
-    tu = np.arange(window[0], min(window[1], t[-1]) - 1e-9, dt)
+    n = int(round((window[1] - window[0]) / dt))
+    tu = window[0] + dt * np.arange(n)
+    if tu[-1] > t[-1] + 1e-9:
+        raise RuntimeError(f"{run_dir.name}: the record ends at {t[-1]:g} s, before the window ({window[1]:g} s)")
     E = np.vstack([np.interp(tu, t, e) for e in eta])
     band = (0.5 / IRR_TP, 3.0 / IRR_TP)
     return mansard_funke(E, x, dt, D, band=band), tu, x, band
 
 
-def irregular(dp: float, threads: int) -> dict:
+def irregular(dp: float, threads: int, controls=("absorbing", "none")) -> dict:
+    """Must show 1 of issue 9 in one flume: 8 m, flat, closed by a vertical wall.
+
+    Generation: the spectrum of the incident wave (Mansard & Funke) over one repeat period
+    against the target's.  Absorption: after the target stops, the Hm0 moving away from the
+    paddle over the Hm0 coming at it, with the absorbing paddle and with a plain piston.
+    """
     from pysph_driver.analysis import mansard_funke
     from pysph_driver import waves
-    out: dict = {"dp": dp, "hs": IRR_HS, "tp": IRR_TP, "gauges": list(IRR_SEP)}
-    # 1. generation: 12 m flume ending on a beach, 60 s
-    gen_t_end, gen_window = 60.0, (8.0, 60.0)
-    case = RUNS / "irregular_generation.toml"
-    case.write_text(_irregular_case(12.0, dp, "absorbing", gen_t_end, beach=True, stop_time=None))
-    run_dir = RUNS / f"irregular_generation_dp{dp:g}"
-    wall = _run(case, run_dir, [], threads)
-    sep, tu, x, band = _separation(run_dir, gen_window)
-    wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=2 * IRR_TP)
+    from pysph_driver.output import RunFile
+    w = irregular_windows()
+    out: dict = {"dp": dp, "hs": IRR_HS, "tp": IRR_TP, "gauges": list(IRR_SEP), "length": IRR_LENGTH,
+                 "repeat_period": IRR_REPEAT, "design": "wall flume, repeat period, stop"}
+    runs = {}
+    for control in controls:             # the absorbing run first: the generation is measured on it
+        case = RUNS / f"irregular_wall_{control}.toml"
+        case.parent.mkdir(parents=True, exist_ok=True)
+        case.write_text(_irregular_case(dp, control))
+        run_dir = RUNS / f"irregular_wall_{control}_dp{dp:g}"
+        runs[control] = (run_dir, _run(case, run_dir, [], threads))
+    wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
+                               repeat_period=IRR_REPEAT)
+    gen_window = w["generation"]
+    sep, tu, x, band = _separation(runs["absorbing"][0], gen_window)
     target = np.vstack([wave.elevation(xx, tu) for xx in x])
     tsep = mansard_funke(target, x, 0.01, D, band=band)
+    # the peak of the incident spectrum (the gauges' mean spectrum also holds the wall's reflection)
+    tp_inc = 1.0 / float(sep.freq[np.argmax(sep.S_I)])
+    tp_target = 1.0 / float(tsep.freq[np.argmax(tsep.S_I)])
     out["generation"] = {"window": list(gen_window), "Hm0_incident": sep.Hm0_incident,
-                         "Hm0_reflected": sep.Hm0_reflected, "Tp_incident": 1.0 / sep.f_peak,
-                         "Hm0_target_record": tsep.Hm0_incident, "Tp_target_record": 1.0 / tsep.f_peak,
-                         "Tp_target_discrete": wave.peak_period_discrete, "wall_s": wall,
-                         "Hm0_error": sep.Hm0_incident / IRR_HS - 1.0,
-                         "Tp_error": (1.0 / sep.f_peak) / IRR_TP - 1.0}
-    # 2. the paddle's reflection: 6 m flume closed by a vertical wall, waves for 20 s, then
-    # the target is switched off; after that every wave moving away from the paddle is
-    # its reflection of the waves the wall sends back
-    stop, t_end = 20.0, 45.0
-    window = (stop + 2 * IRR_TP + 2.0, t_end)
-    out["absorption"] = {"window": list(window), "stop_time": stop}
-    for control in ("absorbing", "none"):
-        case = RUNS / f"irregular_wall_{control}.toml"
-        case.write_text(_irregular_case(6.0, dp, control, t_end, beach=False, stop_time=stop))
-        run_dir = RUNS / f"irregular_wall_{control}_dp{dp:g}"
-        wall = _run(case, run_dir, [], threads)
-        sep, *_ = _separation(run_dir, window)
+                         "Hm0_reflected": sep.Hm0_reflected, "Tp_incident": tp_inc,
+                         "Hm0_target_record": tsep.Hm0_incident, "Tp_target_record": tp_target,
+                         "Tp_target_discrete": wave.peak_period_discrete, "wall_s": runs["absorbing"][1],
+                         "Hm0_error": sep.Hm0_incident / IRR_HS - 1.0, "Tp_error": tp_inc / IRR_TP - 1.0,
+                         "f": sep.freq.tolist(), "S_incident": sep.S_I.tolist(), "S_reflected": sep.S_R.tolist(),
+                         "f_target": tsep.freq.tolist(), "S_target": tsep.S_I.tolist()}
+    out["absorption"] = {"window": list(w["absorption"]), "stop_time": w["stop_time"]}
+    for control, (run_dir, wall) in runs.items():
+        sep, *_ = _separation(run_dir, w["absorption"])
+        with RunFile(run_dir) as rf:
+            p = rf.series("paddle")
+        g0 = (p["time"] >= gen_window[0]) & (p["time"] <= gen_window[1])
         out["absorption"][control] = {"Hm0_towards_paddle": sep.Hm0_reflected,
                                       "Hm0_from_paddle": sep.Hm0_incident,
-                                      "ratio": sep.Hm0_incident / sep.Hm0_reflected, "wall_s": wall}
+                                      "ratio": sep.Hm0_incident / sep.Hm0_reflected, "wall_s": wall,
+                                      "paddle_mean_x": float(np.mean(p["x"][g0])),
+                                      "paddle_min_x": float(np.min(p["x"][g0])),
+                                      "paddle_max_x": float(np.max(p["x"][g0])),
+                                      "Kr_per_frequency": (np.abs(sep.Z_I) / np.abs(sep.Z_R)).tolist(),
+                                      "f": sep.freq.tolist()}
     return out
+
+
+def irregular_calibrated(dp: float, threads: int) -> dict:
+    """The generation again with the flume's calibration (`pysph-driver calibrate`) made from
+    the absorbing run at the same dp: the gains are each component's target over measured
+    incident amplitude at the separation gauges."""
+    from pysph_driver.analysis import calibration_gains, mansard_funke
+    from pysph_driver import waves
+    w = irregular_windows()
+    base = RUNS / f"irregular_wall_absorbing_dp{dp:g}"
+    if not _complete(base):
+        raise SystemExit(f"calibration needs the complete run {base} (python tools/validate.py --only irregular)")
+    gen_window = w["generation"]
+    _, tu, x, band = _separation(base, gen_window)
+    from pysph_driver.output import RunFile
+    with RunFile(base) as rf:
+        t, xg, eta = rf.gauges()
+    rows = [int(np.argmin(np.abs(np.asarray(xg) - xx))) for xx in x]
+    E = np.vstack([np.interp(tu, t, eta[i]) for i in rows])
+    wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
+                               repeat_period=IRR_REPEAT)
+    gains = calibration_gains(E, x, 0.01, D, wave, gen_window[0])
+    case = RUNS / "irregular_wall_absorbing_calibrated.toml"
+    case.write_text(_irregular_case(dp, "absorbing", gains))
+    run_dir = RUNS / f"irregular_wall_absorbing_calibrated_dp{dp:g}"
+    wall = _run(case, run_dir, [], threads)
+    sep, tu, x, band = _separation(run_dir, gen_window)
+    target = np.vstack([wave.elevation(xx, tu) for xx in x])
+    tsep = mansard_funke(target, x, 0.01, D, band=band)
+    tp_inc = 1.0 / float(sep.freq[np.argmax(sep.S_I)])
+    return {"window": list(gen_window), "gains": gains, "Hm0_incident": sep.Hm0_incident,
+            "Hm0_reflected": sep.Hm0_reflected, "Tp_incident": tp_inc,
+            "Hm0_error": sep.Hm0_incident / IRR_HS - 1.0, "Tp_error": tp_inc / IRR_TP - 1.0,
+            "f": sep.freq.tolist(), "S_incident": sep.S_I.tolist(), "S_target": tsep.S_I.tolist(),
+            "wall_s": wall}
+
+
+def irregular_figure(r: dict) -> None:
+    from pysph_driver.output import RunFile
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    g, a = r["generation"], r["absorption"]
+    run_dirs = {c: RUNS / f"irregular_wall_{c}_dp{r['dp']:g}" for c in ("absorbing", "none") if c in a}
+    fig, ax = plt.subplots(1 + len(run_dirs), 1, figsize=(8, 3.4 * (1 + len(run_dirs))))
+    ax[0].plot(g["f_target"], g["S_target"], "k.-", lw=1, label="target signal")
+    ax[0].plot(g["f"], g["S_incident"], "o-", ms=3, label=f"incident (Mansard & Funke), Hm0 {g['Hm0_incident']:.4f} m")
+    ax[0].plot(g["f"], g["S_reflected"], "s-", ms=3, lw=0.8, label="reflected by the wall")
+    k = r.get("generation_calibrated")
+    if k:
+        ax[0].plot(k["f"], k["S_incident"], "^-", ms=3, label=f"incident, calibrated, Hm0 {k['Hm0_incident']:.4f} m")
+    ax[0].axvline(1 / r["tp"], color="grey", ls=":", lw=1)
+    ax[0].set_xlabel("f (Hz)")
+    ax[0].set_ylabel("S (m$^2$/Hz)")
+    ax[0].set_title(f"JONSWAP Hs {r['hs']} m, Tp {r['tp']} s, dp {r['dp']:g} m: spectra over "
+                    f"{g['window'][0]:g}-{g['window'][1]:g} s", fontsize=10)
+    ax[0].legend(fontsize=8)
+    for i, (control, rd) in enumerate(run_dirs.items()):
+        with RunFile(rd) as rf:
+            t, x, eta = rf.gauges()
+        j = int(np.argmin(np.abs(np.asarray(x) - IRR_SEP[0])))
+        ax[1 + i].plot(t, eta[j], lw=0.6)
+        for win, col in ((g["window"], "C2"), (a["window"], "C3")):
+            ax[1 + i].axvspan(*win, color=col, alpha=0.12)
+        ax[1 + i].axvline(a["stop_time"], color="k", ls=":", lw=1)
+        v = a[control]
+        ax[1 + i].set_title(f"paddle {control}: eta at x = {x[j]:g} m; green: generation window, red: "
+                            f"absorption window (leaving / arriving = {100 * v['ratio']:.1f} %)", fontsize=9)
+        ax[1 + i].set_ylabel("eta (m)")
+    ax[-1].set_xlabel("t (s)")
+    fig.tight_layout()
+    fig.savefig(FIGS / f"irregular_dp{r['dp']:g}.png", dpi=110)
+    plt.close(fig)
 
 
 DENSITY_GAUGES = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)
@@ -449,8 +576,12 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
     ot_runs = sorted((v for k, v in results.items() if k.startswith("overtopping_dp")), key=lambda r: r["dp"])
     if ot_runs:
         results["overtopping"] = ot_runs[0]
+    # irregular: kept per dp for the wall-flume design; "irregular" is the finest
     if irr is not None:
-        results["irregular"] = irr
+        results[f"irregular_dp{irr['dp']:g}"] = irr
+    irr_runs = sorted((v for k, v in results.items() if k.startswith("irregular_dp")), key=lambda r: r["dp"])
+    if irr_runs:
+        results["irregular"] = irr_runs[0]
     if dens is not None:
         results["density"] = dens
     store.parent.mkdir(parents=True, exist_ok=True)
@@ -484,7 +615,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   f"| wall force, maximum | {a['force_max']:.0f} N/m | {n['force_max']:.0f} N/m | |",
                   f"| mean paddle position (drift) | {a['paddle_mean_x']:.4f} m | {n['paddle_mean_x']:.4f} m | |",
                   f"| mean free surface at the paddle gauge | {a['mean_eta_paddle']:.4f} m | {n['mean_eta_paddle']:.4f} m | 0.001 m |",
-                  "", "Figures: " + ", ".join(f"[{p.name}](validation/figures/{p.name})" for p in sorted(FIGS.glob("*.png"))),
+                  "", "Figures: " + ", ".join(f"[{p.name}](validation/figures/{p.name})" for p in sorted(FIGS.glob("fig*.png"))),
                   "", "Full analysis table: [breakwater_table.txt](validation/breakwater_table.txt).", ""]
     if any(so_runs.values()):
         lines += ["## 3. Second-order generation (Madsen 1971)", "",
@@ -580,28 +711,55 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
             lines.append("")
     r = results.get("irregular")
     if r:
-        g, a = r["generation"], r["absorption"]
         lines += ["## 5. Irregular waves (JONSWAP)", "",
-                  f"Target Hs = {r['hs']} m, Tp = {r['tp']} s, gamma 3.3, 200 components (seed 1), d = {D} m, "
-                  f"dp = {r['dp']:g} m; Mansard & Funke on gauges at {', '.join(f'{v:g}' for v in r['gauges'])} m, "
-                  f"band 0.5-3 fp.", "",
-                  f"**Generation** (12 m flume ending on a 1:10 beach, absorbing paddle, window "
-                  f"{g['window'][0]:g}-{g['window'][1]:g} s):", "",
-                  "| quantity | measured (incident) | target | error | criterion |", "|---|---|---|---|---|",
-                  f"| Hm0 | {g['Hm0_incident']:.4f} m | {r['hs']} m (target signal over the same window: "
-                  f"{g['Hm0_target_record']:.4f} m) | {100 * g['Hm0_error']:+.1f} % | within 10 % |",
-                  f"| Tp | {g['Tp_incident']:.3f} s | {r['tp']} s (target signal: {g['Tp_target_record']:.3f} s) | "
-                  f"{100 * g['Tp_error']:+.1f} % | within 5 % |",
-                  f"| Hm0 reflected by the beach | {g['Hm0_reflected']:.4f} m | | | |", "",
-                  f"**Absorption** (6 m flume closed by a vertical wall; target off after {a['stop_time']:g} s; "
-                  f"window {a['window'][0]:g}-{a['window'][1]:g} s): Hm0 of the waves moving away from the "
-                  "paddle (its reflection) over Hm0 of those arriving from the wall.", "",
-                  "| paddle | arriving from the wall | leaving the paddle | ratio | criterion |", "|---|---|---|---|---|"]
-        for c in ("absorbing", "none"):
-            v = a[c]
-            lines.append(f"| {c} | {v['Hm0_towards_paddle']:.4f} m | {v['Hm0_from_paddle']:.4f} m | "
-                         f"{100 * v['ratio']:.1f} % | {'below 10 %' if c == 'absorbing' else ''} |")
-        lines.append("")
+                  f"Target Hs = {r['hs']} m, Tp = {r['tp']} s, gamma 3.3, seed 1, d = {D} m: the "
+                  f"{len(r['generation']['f_target'])} harmonics of the repeat period T_R = {r['repeat_period']:g} s "
+                  f"(15 Tp) in 0.5-3 fp, so that one repeat period is a record with every component, and "
+                  f"the peak, on a Fourier bin. One flume, {r['length']:g} m long, flat, closed by a vertical "
+                  f"wall; Mansard & Funke on gauges at {', '.join(f'{v:g}' for v in r['gauges'])} m, band "
+                  f"0.5-3 fp. The windows follow from the group velocities (`irregular_windows()` in "
+                  f"tools/validate.py).", "",
+                  "- **Generation**, absorbing paddle: the incident spectrum over one repeat period, "
+                  f"{r['generation']['window'][0]:g}-{r['generation']['window'][1]:g} s (the ramp is over and "
+                  "the slowest component, 3/Tp, has passed the gauges). The wall's reflection is separated "
+                  "out, and the absorbing paddle sends little of it back.",
+                  f"- **Absorption**: the target stops at {r['absorption']['stop_time']:g} s (tanh ramp-down "
+                  f"over 2 Tp). Over {r['absorption']['window'][0]:g}-{r['absorption']['window'][1]:g} s the "
+                  "components up to 2/Tp generated before have passed the gauges and the wall's reflection "
+                  "of them is arriving for the first time: every wave moving away from the paddle is its "
+                  "reflection. The reflected Hm0 is that Hm0 over the Hm0 arriving; the plain piston is "
+                  "the control (a fixed wall reflects all).", "",
+                  "| dp (m) | Hm0 incident (m) | error (within 10 %) | Tp incident (s) | error (within 5 %) | "
+                  "Hm0 of the wall's reflection (m) | reflected / arriving Hm0, absorbing paddle (below 10 %) | "
+                  "plain piston | mean paddle position (absorbing, plain) (mm) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for c in irr_runs:
+            g, a = c["generation"], c["absorption"]
+            none = a.get("none")
+            lines.append(f"| {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
+                         f"{g['Tp_incident']:.3f} | {100 * g['Tp_error']:+.1f} % | {g['Hm0_reflected']:.4f} | "
+                         f"{100 * a['absorbing']['ratio']:.1f} % | "
+                         + (f"{100 * none['ratio']:.1f} % | " if none else "not run | ")
+                         + f"{1000 * a['absorbing']['paddle_mean_x']:+.1f}, "
+                         + (f"{1000 * none['paddle_mean_x']:+.1f} |" if none else "- |"))
+            k = c.get("generation_calibrated")
+            if k:
+                lines.append(f"| {c['dp']:g}, calibrated | {k['Hm0_incident']:.4f} | {100 * k['Hm0_error']:+.1f} % | "
+                             f"{k['Tp_incident']:.3f} | {100 * k['Tp_error']:+.1f} % | {k['Hm0_reflected']:.4f} | "
+                             "| | |")
+        g, a = r["generation"], r["absorption"]
+        lines += ["", f"At dp = {r['dp']:g} m the target signal over the window has Hm0 "
+                  f"{g['Hm0_target_record']:.4f} m and Tp {g['Tp_target_record']:.3f} s (the discretised "
+                  f"spectrum's peak: {g['Tp_target_discrete']:.3f} s). The Hm0 arriving at the paddle in the "
+                  f"absorption window is {a['absorbing']['Hm0_towards_paddle']:.4f} m (absorbing)"
+                  + (f" and {a['none']['Hm0_towards_paddle']:.4f} m (plain piston)." if "none" in a else "."),
+                  "", "*Calibrated*: the generation run again with the flume's calibration "
+                  "(`wave.gains`, made by `pysph-driver calibrate` from the uncalibrated absorbing run at the "
+                  "same dp over the same window: each component's target over measured incident amplitude, "
+                  "where it holds at least 1 % of the peak's energy), as a laboratory calibrates its wave "
+                  "maker; `--irr-calibrated`.", ""]
+        lines += ["Figures: " + ", ".join(f"[irregular_dp{c['dp']:g}.png](validation/figures/irregular_dp{c['dp']:g}.png)"
+                                          for c in irr_runs if (FIGS / f"irregular_dp{c['dp']:g}.png").exists()), ""]
     dn = results.get("density")
     if dn:
         lines += ["## 6. Density treatments (breakwater case)", "",
@@ -627,6 +785,10 @@ def main() -> int:
     ap.add_argument("--only", choices=("generation", "breakwater", "second_order", "overtopping", "irregular",
                                        "density"))
     ap.add_argument("--irr-dp", type=float, default=H / 5, help="dp of the irregular-wave runs")
+    ap.add_argument("--irr-controls", default="absorbing,none",
+                    help="irregular: the paddles run in the wall flume (absorbing first; none is the control)")
+    ap.add_argument("--irr-calibrated", action="store_true",
+                    help="irregular: the generation again with the flume's calibration from the run at --irr-dp")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
     ap.add_argument("--density-tmax", type=float, default=20.0, help="flume time of the density-treatment runs")
     ap.add_argument("--ot-dp", type=float, default=H / 5, help="dp of the overtopping run")
@@ -661,7 +823,13 @@ def main() -> int:
     irr = None
     if args.only == "irregular":        # long: only on request
         print("irregular:")
-        irr = irregular(args.irr_dp, args.threads)
+        controls = tuple(c.strip() for c in args.irr_controls.split(","))
+        if controls[0] != "absorbing" or not set(controls) <= {"absorbing", "none"}:
+            raise SystemExit("--irr-controls: absorbing first, then optionally none")
+        irr = irregular(args.irr_dp, args.threads, controls)
+        if args.irr_calibrated:
+            irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads)
+        irregular_figure(irr)
     dens = None
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
