@@ -601,8 +601,11 @@ def validate_case(case: Case) -> None:
         gains = [_numbers(g, 2, f"wave.gains[{i}]", src) for i, g in enumerate(case.wave.gains)]
         if case.wave.type != "irregular":
             raise InputError("calibration gains are for irregular waves", src, key="wave.gains")
-        if any(b[0] <= a[0] for a, b in zip(gains, gains[1:])) or any(g[1] <= 0 or g[0] <= 0 for g in gains):
-            raise InputError("need increasing frequencies > 0 and gains > 0", src, key="wave.gains")
+        from . import waves
+        try:
+            waves.check_gains(gains)
+        except ValueError as e:
+            raise InputError(str(e), src, key="wave.gains") from None
         case.wave.gains = gains
     if case.wave.type == "irregular" and pa.type != "none" and case.wave.repeat_period is not None:
         from . import waves

@@ -484,6 +484,16 @@ def discretise_spectrum(spectrum: str, hs: float, tp: float, f_min: float, f_max
     return f, df, S
 
 
+def check_gains(gains) -> np.ndarray:
+    """A calibration table [[f (Hz), gain], ...] as an (n, 2) array, or ValueError."""
+    fg = np.asarray(gains, dtype=float)
+    if fg.ndim != 2 or fg.shape[1] != 2 or not np.all(np.isfinite(fg)):
+        raise ValueError("gains must be pairs [frequency (Hz), gain]")
+    if np.any(np.diff(fg[:, 0]) <= 0) or np.any(fg[:, 0] <= 0) or np.any(fg[:, 1] <= 0):
+        raise ValueError("gains need increasing frequencies > 0 and gains > 0")
+    return fg
+
+
 # ----------------------------------------------------------------------------------
 # Irregular wave
 # ----------------------------------------------------------------------------------
@@ -528,11 +538,7 @@ class IrregularWave:
         if self.spectrum == "jonswap" and not (np.isfinite(self.gamma) and self.gamma >= 1):
             raise ValueError(f"JONSWAP gamma must be >= 1, got {self.gamma!r}")
         if self.gains:
-            fg = np.asarray(self.gains, dtype=float)
-            if fg.ndim != 2 or fg.shape[1] != 2 or not np.all(np.isfinite(fg)):
-                raise ValueError("gains must be pairs [frequency (Hz), gain]")
-            if np.any(np.diff(fg[:, 0]) <= 0) or np.any(fg[:, 1] <= 0):
-                raise ValueError("gains need increasing frequencies and gains > 0")
+            check_gains(self.gains)
         _ = self.frequencies  # validates the band and n_components
 
     @functools.cached_property
@@ -574,7 +580,7 @@ class IrregularWave:
         """G(f_i), the calibration gain of each component (1 without gains)."""
         if not self.gains:
             return np.ones(self.frequencies.size)
-        fg = np.asarray(self.gains, dtype=float)
+        fg = check_gains(self.gains)
         return np.interp(self.frequencies, fg[:, 0], fg[:, 1])
 
     @functools.cached_property
