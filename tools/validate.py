@@ -352,7 +352,8 @@ on_escape = "drop"
 
 
 def _separation(run_dir: Path, window):
-    """Mansard & Funke on the separation gauges over the window (uniform resampling)."""
+    """Mansard & Funke on the separation gauges over the window (uniform resampling); also
+    returns the window's times, the gauges, the band and the resampled records."""
     from pysph_driver.analysis import mansard_funke
     from pysph_driver.output import RunFile
     with RunFile(run_dir) as rf:
@@ -366,7 +367,7 @@ def _separation(run_dir: Path, window):
         raise RuntimeError(f"{run_dir.name}: the record ends at {t[-1]:g} s, before the window ({window[1]:g} s)")
     E = np.vstack([np.interp(tu, t, e) for e in eta])
     band = (0.5 / IRR_TP, 3.0 / IRR_TP)
-    return mansard_funke(E, x, dt, D, band=band), tu, x, band
+    return mansard_funke(E, x, dt, D, band=band), tu, x, band, E
 
 
 def irregular(dp: float, threads: int, controls=("absorbing", "none")) -> dict:
@@ -392,7 +393,7 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none")) -> dict:
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
     gen_window = w["generation"]
-    sep, tu, x, band = _separation(runs["absorbing"][0], gen_window)
+    sep, tu, x, band, _ = _separation(runs["absorbing"][0], gen_window)
     target = np.vstack([wave.elevation(xx, tu) for xx in x])
     tsep = mansard_funke(target, x, 0.01, D, band=band)
     # the peak of the incident spectrum (the gauges' mean spectrum also holds the wall's reflection)
@@ -433,12 +434,7 @@ def irregular_calibrated(dp: float, threads: int) -> dict:
     if not _complete(base):
         raise SystemExit(f"calibration needs the complete run {base} (python tools/validate.py --only irregular)")
     gen_window = w["generation"]
-    _, tu, x, band = _separation(base, gen_window)
-    from pysph_driver.output import RunFile
-    with RunFile(base) as rf:
-        t, xg, eta = rf.gauges()
-    rows = [int(np.argmin(np.abs(np.asarray(xg) - xx))) for xx in x]
-    E = np.vstack([np.interp(tu, t, eta[i]) for i in rows])
+    *_, x, _, E = _separation(base, gen_window)
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
     gains = calibration_gains(E, x, 0.01, D, wave, gen_window[0])
@@ -446,7 +442,7 @@ def irregular_calibrated(dp: float, threads: int) -> dict:
     case.write_text(_irregular_case(dp, "absorbing", gains))
     run_dir = RUNS / f"irregular_wall_absorbing_calibrated_dp{dp:g}"
     wall = _run(case, run_dir, [], threads)
-    sep, tu, x, band = _separation(run_dir, gen_window)
+    sep, tu, x, band, _ = _separation(run_dir, gen_window)
     target = np.vstack([wave.elevation(xx, tu) for xx in x])
     tsep = mansard_funke(target, x, 0.01, D, band=band)
     tp_inc = 1.0 / float(sep.freq[np.argmax(sep.S_I)])
