@@ -191,6 +191,8 @@ class Paddle:
     gauge_offset: float = spec(5.0, doc="absorption gauge distance in front of the paddle, in dp", gt=0.0)
     drift_correction: bool = spec(False, doc="pull the mean paddle position back to rest (Schaffer & Klopman 2000)")
     drift_time_constant: float = spec(20.0, unit="s", doc="time constant of the drift correction", gt=0.0)
+    absorber_highpass: float = spec(0.0, unit="s", doc="absorbing: time constant of a high-pass on eta_R "
+                                    "that keeps slow mean-level changes out of the correction (0: off)", ge=0.0)
     absorption_depth: float | None = spec(None, unit="m", doc="depth d in U_R = eta_R sqrt(g/d) (default: still_water_depth)")
     flap_hinge_depth: float = spec(0.0, unit="m", doc="flap: hinge distance below the bed", ge=0.0)
     motion_file: str = spec("", doc="prescribed: file with columns time, x, u")

@@ -120,8 +120,10 @@ class AbsorbingPiston(_PistonBase):
     g: float = waves.G
     drift_correction: bool = False
     drift_time_constant: float = 20.0
+    highpass_time_constant: float = 0.0
     eta_reflected: float = 0.0
     x_mean: float = 0.0     # low-pass filtered paddle drift (displacement minus target)
+    eta_r_mean: float = 0.0  # low-pass filtered eta_R (the slow part the high-pass removes)
 
     _dt: float = 0.0
 
@@ -140,7 +142,15 @@ class AbsorbingPiston(_PistonBase):
     def observe(self, t: float, eta_measured: float) -> None:
         target = float(self.wave.elevation(self.x + self.gauge_offset, t))   # moving gauge
         if math.isfinite(eta_measured):
-            self.eta_reflected = target - eta_measured                      # Eq. 13
+            eta_r = target - eta_measured                                   # Eq. 13
+            if self.highpass_time_constant > 0.0:
+                # one-pole high-pass: a slow change of the mean level at the gauge (set-up,
+                # a still-water level that creeps) is not a reflected wave; left in, it
+                # drives the paddle away at a steady eta sqrt(g/d)
+                a = min(1.0, self._dt / self.highpass_time_constant)
+                self.eta_r_mean += a * (eta_r - self.eta_r_mean)
+                eta_r -= self.eta_r_mean
+            self.eta_reflected = eta_r
         if self.drift_correction:
             # exponential moving average of the displacement away from the target motion
             drift = self.x - float(self.wave.paddle_position(t))
@@ -151,13 +161,14 @@ class AbsorbingPiston(_PistonBase):
 
     def state(self) -> dict:
         s = super().state()
-        s.update(eta_reflected=self.eta_reflected, x_mean=self.x_mean)
+        s.update(eta_reflected=self.eta_reflected, x_mean=self.x_mean, eta_r_mean=self.eta_r_mean)
         return s
 
     def restore(self, state: dict) -> None:
         super().restore(state)
         self.eta_reflected = float(state.get("eta_reflected", 0.0))
         self.x_mean = float(state.get("x_mean", 0.0))
+        self.eta_r_mean = float(state.get("eta_r_mean", 0.0))
 
 
 @dataclass

@@ -68,7 +68,8 @@ def make_controllers(case: Case, particles, motion=None) -> dict:
                     x_rest=pa.x, gauge_offset=offset, wave=wave,
                     depth=pa.absorption_depth or depth, g=case.physics.g,
                     drift_correction=pa.drift_correction,
-                    drift_time_constant=pa.drift_time_constant)
+                    drift_time_constant=pa.drift_time_constant,
+                    highpass_time_constant=pa.absorber_highpass)
             else:
                 out["paddle"] = pad.PlainPiston(x_rest=pa.x, gauge_offset=offset, wave=wave)
     for gt in case.flume.gates:

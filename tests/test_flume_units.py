@@ -76,6 +76,49 @@ def test_drift_correction_pulls_back_to_rest():
     assert abs(c.x) < 0.005
 
 
+def test_absorber_highpass_ignores_a_mean_level_and_passes_waves():
+    """A gauge reading 2 mm high for good (a still-water level that has crept up) drives a
+    plain absorber back at 2 mm sqrt(g/d) for ever; with the high-pass the paddle stops
+    within a few time constants, at -bias sqrt(g/d) tau.  A reflected wave well above the
+    cut-off 1/(2 pi tau) passes with the one-pole gain w tau / sqrt(1 + (w tau)^2)."""
+    class Zero:
+        def paddle_velocity(self, t): return 0.0
+        def paddle_position(self, t): return 0.0
+        def elevation(self, x, t): return 0.0
+
+    d, tau, dt, bias = 0.266, 2.0, 0.01, 0.002
+    end_x = {}
+    for hp in (0.0, tau):
+        c = pad.AbsorbingPiston(x_rest=0.0, gauge_offset=0.02, wave=Zero(), depth=d,
+                                highpass_time_constant=hp)
+        t = 0.0
+        for _ in range(3000):                     # 30 s = 15 tau
+            c.kinematics(t, dt)
+            c.commit()
+            t += dt
+            c.observe(t, bias)
+        end_x[hp] = c.x
+    ur = bias * math.sqrt(9.81 / d)
+    assert end_x[0.0] == pytest.approx(-ur * 30.0, rel=0.01)                  # a steady drift
+    assert end_x[tau] == pytest.approx(-ur * tau, rel=0.02)                   # stopped
+    # a reflected wave of 1 cm at 0.77 Hz: eta_R after the high-pass, once the start has decayed
+    f = 0.77
+    om = 2 * math.pi * f
+    c = pad.AbsorbingPiston(x_rest=0.0, gauge_offset=0.02, wave=Zero(), depth=d,
+                            highpass_time_constant=tau)
+    t, out = 0.0, []
+    for _ in range(4000):
+        c.kinematics(t, dt)
+        c.commit()
+        t += dt
+        c.observe(t, -0.01 * math.sin(om * t))
+        if t > 25.0:
+            out.append(c.eta_reflected)
+    gain = om * tau / math.sqrt(1 + (om * tau) ** 2)
+    assert max(out) == pytest.approx(0.01 * gain, rel=0.01)
+    assert gain > 0.98                        # the band of the waves is left alone
+
+
 def test_plain_piston_follows_linear_theory():
     w = waves.RegularWave(height=0.1, period=1.3, depth=0.266, ramp_duration=0.0)
     c = pad.PlainPiston(x_rest=0.0, gauge_offset=0.02, wave=w)

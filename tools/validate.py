@@ -301,9 +301,27 @@ def irregular_windows() -> dict:
             "t_end": math.ceil(a1) + 0.5}
 
 
-def _irregular_case(dp: float, control: str, gains: list | None = None) -> str:
+def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False) -> str:
+    """Run directory of the wall flume (the repulsive-wall runs keep their first names)."""
+    walls = "" if boundary == "repulsive" else f"{boundary}_"
+    return f"irregular_wall_{walls}{control}{'_calibrated' if calibrated else ''}_dp{dp:g}"
+
+
+def _walls(r: dict) -> str:
+    return r.get("boundary", "repulsive")
+
+
+def _irr_key(r: dict) -> str:
+    """results.json key and figure name of a wall-flume record."""
+    walls = "" if _walls(r) == "repulsive" else f"{_walls(r)}_"
+    return f"irregular_{walls}dp{r['dp']:g}"
+
+
+def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive") -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
-    generation window."""
+    generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
+    (the paper's) or as dynamic boundary particles, which damp the waves far less
+    (docs/validation/damping.md)."""
     w = irregular_windows()
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
     calibration = "" if gains is None else "gains = [" + ", ".join(f"[{f:.5f}, {g:.4f}]" for f, g in gains) + "]"
@@ -320,7 +338,7 @@ dp = {dp}
 [physics]
 kernel = "quadratic"
 viscosity = "laminar_sps"
-boundary = "repulsive"
+boundary = "{boundary}"
 sound_speed_coefficient = 12.0
 density_filter = "shepard"
 filter_every = 30
@@ -370,7 +388,7 @@ def _separation(run_dir: Path, window):
     return mansard_funke(E, x, dt, D, band=band), tu, x, band, E
 
 
-def irregular(dp: float, threads: int, controls=("absorbing", "none")) -> dict:
+def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary: str = "repulsive") -> dict:
     """Must show 1 of issue 9 in one flume: 8 m, flat, closed by a vertical wall.
 
     Generation: the spectrum of the incident wave (Mansard & Funke) over one repeat period
@@ -382,13 +400,13 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none")) -> dict:
     from pysph_driver.output import RunFile
     w = irregular_windows()
     out: dict = {"dp": dp, "hs": IRR_HS, "tp": IRR_TP, "gauges": list(IRR_SEP), "length": IRR_LENGTH,
-                 "repeat_period": IRR_REPEAT, "design": "wall flume, repeat period, stop"}
+                 "repeat_period": IRR_REPEAT, "design": "wall flume, repeat period, stop", "boundary": boundary}
     runs = {}
     for control in controls:             # the absorbing run first: the generation is measured on it
-        case = RUNS / f"irregular_wall_{control}.toml"
+        run_dir = RUNS / _irr_name(control, dp, boundary)
+        case = RUNS / f"{run_dir.name}.toml"
         case.parent.mkdir(parents=True, exist_ok=True)
-        case.write_text(_irregular_case(dp, control))
-        run_dir = RUNS / f"irregular_wall_{control}_dp{dp:g}"
+        case.write_text(_irregular_case(dp, control, boundary=boundary))
         runs[control] = (run_dir, _run(case, run_dir, [], threads))
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
@@ -423,14 +441,14 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none")) -> dict:
     return out
 
 
-def irregular_calibrated(dp: float, threads: int) -> dict:
+def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive") -> dict:
     """The generation again with the flume's calibration (`pysph-driver calibrate`) made from
     the absorbing run at the same dp: the gains are each component's target over measured
     incident amplitude at the separation gauges."""
     from pysph_driver.analysis import calibration_gains, mansard_funke
     from pysph_driver import waves
     w = irregular_windows()
-    base = RUNS / f"irregular_wall_absorbing_dp{dp:g}"
+    base = RUNS / _irr_name("absorbing", dp, boundary)
     if not _complete(base):
         raise SystemExit(f"calibration needs the complete run {base} (python tools/validate.py --only irregular)")
     gen_window = w["generation"]
@@ -438,9 +456,9 @@ def irregular_calibrated(dp: float, threads: int) -> dict:
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
     gains = calibration_gains(E, x, 0.01, D, wave, gen_window[0])
-    case = RUNS / "irregular_wall_absorbing_calibrated.toml"
-    case.write_text(_irregular_case(dp, "absorbing", gains))
-    run_dir = RUNS / f"irregular_wall_absorbing_calibrated_dp{dp:g}"
+    run_dir = RUNS / _irr_name("absorbing", dp, boundary, calibrated=True)
+    case = RUNS / f"{run_dir.name}.toml"
+    case.write_text(_irregular_case(dp, "absorbing", gains, boundary))
     wall = _run(case, run_dir, [], threads)
     sep, tu, x, band, _ = _separation(run_dir, gen_window)
     target = np.vstack([wave.elevation(xx, tu) for xx in x])
@@ -459,7 +477,7 @@ def irregular_figure(r: dict) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     g, a = r["generation"], r["absorption"]
-    run_dirs = {c: RUNS / f"irregular_wall_{c}_dp{r['dp']:g}" for c in ("absorbing", "none") if c in a}
+    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r)) for c in ("absorbing", "none") if c in a}
     fig, ax = plt.subplots(1 + len(run_dirs), 1, figsize=(8, 3.4 * (1 + len(run_dirs))))
     ax[0].plot(g["f_target"], g["S_target"], "k.-", lw=1, label="target signal")
     ax[0].plot(g["f"], g["S_incident"], "o-", ms=3, label=f"incident (Mansard & Funke), Hm0 {g['Hm0_incident']:.4f} m")
@@ -487,7 +505,7 @@ def irregular_figure(r: dict) -> None:
         ax[1 + i].set_ylabel("eta (m)")
     ax[-1].set_xlabel("t (s)")
     fig.tight_layout()
-    fig.savefig(FIGS / f"irregular_dp{r['dp']:g}.png", dpi=110)
+    fig.savefig(FIGS / f"{_irr_key(r)}.png", dpi=110)
     plt.close(fig)
 
 
@@ -574,8 +592,9 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
         results["overtopping"] = ot_runs[0]
     # irregular: kept per dp for the wall-flume design; "irregular" is the finest
     if irr is not None:
-        results[f"irregular_dp{irr['dp']:g}"] = irr
-    irr_runs = sorted((v for k, v in results.items() if k.startswith("irregular_dp")), key=lambda r: r["dp"])
+        results[_irr_key(irr)] = irr
+    irr_runs = sorted((v for k, v in results.items() if k.startswith(("irregular_dp", "irregular_dynamic_dp"))),
+                      key=lambda r: (_walls(r) != "repulsive", r["dp"]))
     if irr_runs:
         results["irregular"] = irr_runs[0]
     if dens is not None:
@@ -725,14 +744,14 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   "of them is arriving for the first time: every wave moving away from the paddle is its "
                   "reflection. The reflected Hm0 is that Hm0 over the Hm0 arriving; the plain piston is "
                   "the control (a fixed wall reflects all).", "",
-                  "| dp (m) | Hm0 incident (m) | error (within 10 %) | Tp incident (s) | error (within 5 %) | "
+                  "| walls | dp (m) | Hm0 incident (m) | error (within 10 %) | Tp incident (s) | error (within 5 %) | "
                   "Hm0 of the wall's reflection (m) | reflected / arriving Hm0, absorbing paddle (below 10 %) | "
                   "plain piston | mean paddle position (absorbing, plain) (mm) |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for c in irr_runs:
             g, a = c["generation"], c["absorption"]
             none = a.get("none")
-            lines.append(f"| {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
+            lines.append(f"| {_walls(c)} | {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
                          f"{g['Tp_incident']:.3f} | {100 * g['Tp_error']:+.1f} % | {g['Hm0_reflected']:.4f} | "
                          f"{100 * a['absorbing']['ratio']:.1f} % | "
                          + (f"{100 * none['ratio']:.1f} % | " if none else "not run | ")
@@ -740,7 +759,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                          + (f"{1000 * none['paddle_mean_x']:+.1f} |" if none else "- |"))
             k = c.get("generation_calibrated")
             if k:
-                lines.append(f"| {c['dp']:g}, calibrated | {k['Hm0_incident']:.4f} | {100 * k['Hm0_error']:+.1f} % | "
+                lines.append(f"| {_walls(c)} | {c['dp']:g}, calibrated | {k['Hm0_incident']:.4f} | {100 * k['Hm0_error']:+.1f} % | "
                              f"{k['Tp_incident']:.3f} | {100 * k['Tp_error']:+.1f} % | {k['Hm0_reflected']:.4f} | "
                              "| | |")
         g, a = r["generation"], r["absorption"]
@@ -754,8 +773,8 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   "same dp over the same window: each component's target over measured incident amplitude, "
                   "where it holds at least 1 % of the peak's energy), as a laboratory calibrates its wave "
                   "maker; `--irr-calibrated`.", ""]
-        lines += ["Figures: " + ", ".join(f"[irregular_dp{c['dp']:g}.png](validation/figures/irregular_dp{c['dp']:g}.png)"
-                                          for c in irr_runs if (FIGS / f"irregular_dp{c['dp']:g}.png").exists()), ""]
+        lines += ["Figures: " + ", ".join(f"[{_irr_key(c)}.png](validation/figures/{_irr_key(c)}.png)"
+                                          for c in irr_runs if (FIGS / f"{_irr_key(c)}.png").exists()), ""]
     dn = results.get("density")
     if dn:
         lines += ["## 6. Density treatments (breakwater case)", "",
@@ -783,6 +802,8 @@ def main() -> int:
     ap.add_argument("--irr-dp", type=float, default=H / 5, help="dp of the irregular-wave runs")
     ap.add_argument("--irr-controls", default="absorbing,none",
                     help="irregular: the paddles run in the wall flume (absorbing first; none is the control)")
+    ap.add_argument("--irr-boundary", choices=("repulsive", "dynamic"), default="repulsive",
+                    help="irregular: the walls of the wall flume (bed, paddle, end wall)")
     ap.add_argument("--irr-calibrated", action="store_true",
                     help="irregular: the generation again with the flume's calibration from the run at --irr-dp")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
@@ -822,9 +843,9 @@ def main() -> int:
         controls = tuple(c.strip() for c in args.irr_controls.split(","))
         if controls[0] != "absorbing" or not set(controls) <= {"absorbing", "none"}:
             raise SystemExit("--irr-controls: absorbing first, then optionally none")
-        irr = irregular(args.irr_dp, args.threads, controls)
+        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary)
         if args.irr_calibrated:
-            irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads)
+            irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary)
         irregular_figure(irr)
     dens = None
     if args.only == "density":          # three runs: only on request
