@@ -24,7 +24,7 @@ docs/validation.md and docs/validation/figures/.  Each run is skipped when its r
 already complete, so an interrupted validation resumes.
 
 usage: python tools/validate.py [--only generation|breakwater|second_order|overtopping|irregular|density] [--tmax 40] [--dp 0.01] [--threads N]
-       [--so-dp 0.01] [--so-case both|steep|mild] [--so-control none|absorbing] [--ot-dp 0.01] [--irr-dp 0.02 [--irr-calibrated]]
+       [--so-dp 0.01] [--so-case both|steep|mild] [--so-control none|absorbing] [--ot-dp 0.01] [--irr-dp 0.02 [--irr-boundary dynamic] [--irr-calibrated]]
 """
 from __future__ import annotations
 
@@ -301,10 +301,14 @@ def irregular_windows() -> dict:
             "t_end": math.ceil(a1) + 0.5}
 
 
+def _walls_tag(boundary: str) -> str:
+    """Names of the wall-flume runs and records: the repulsive-wall ones keep their first names."""
+    return "" if boundary == "repulsive" else f"{boundary}_"
+
+
 def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False) -> str:
-    """Run directory of the wall flume (the repulsive-wall runs keep their first names)."""
-    walls = "" if boundary == "repulsive" else f"{boundary}_"
-    return f"irregular_wall_{walls}{control}{'_calibrated' if calibrated else ''}_dp{dp:g}"
+    """Run directory of the wall flume."""
+    return f"irregular_wall_{_walls_tag(boundary)}{control}{'_calibrated' if calibrated else ''}_dp{dp:g}"
 
 
 def _walls(r: dict) -> str:
@@ -313,15 +317,14 @@ def _walls(r: dict) -> str:
 
 def _irr_key(r: dict) -> str:
     """results.json key and figure name of a wall-flume record."""
-    walls = "" if _walls(r) == "repulsive" else f"{_walls(r)}_"
-    return f"irregular_{walls}dp{r['dp']:g}"
+    return f"irregular_{_walls_tag(_walls(r))}dp{r['dp']:g}"
 
 
 def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive") -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
-    (the paper's) or as dynamic boundary particles, which damp the waves far less
-    (docs/validation/damping.md)."""
+    (the paper's) or as dynamic boundary particles (they damp a regular wave far less,
+    docs/validation/damping.md, but the absorbing paddle fails over them: section 5's notes)."""
     w = irregular_windows()
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
     calibration = "" if gains is None else "gains = [" + ", ".join(f"[{f:.5f}, {g:.4f}]" for f, g in gains) + "]"
@@ -590,7 +593,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
     ot_runs = sorted((v for k, v in results.items() if k.startswith("overtopping_dp")), key=lambda r: r["dp"])
     if ot_runs:
         results["overtopping"] = ot_runs[0]
-    # irregular: kept per dp for the wall-flume design; "irregular" is the finest
+    # irregular: kept per walls and dp; "irregular" (the section's text) is the finest repulsive-wall one
     if irr is not None:
         results[_irr_key(irr)] = irr
     irr_runs = sorted((v for k, v in results.items() if k.startswith(("irregular_dp", "irregular_dynamic_dp"))),
