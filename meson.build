@@ -18,9 +18,12 @@ incdir_f2py = run_command(py, ['-c',
 inc = include_directories(incdir_numpy, incdir_f2py)
 
 fc = meson.get_compiler('fortran')
+cc = meson.get_compiler('c')
 fflags = ['-fno-range-check']
+cflags = ['-DNPY_NO_DEPRECATED_API=NPY_1_7_API_VERSION']
 if get_option('native')
   fflags += fc.get_supported_arguments(['-march=native'])
+  cflags += cc.get_supported_arguments(['-march=native'])
 endif
 # -fopenmp-simd: the pair loops' !$omp simd directives (vectorised reductions) also
 # without OpenMP.  -fno-trapping-math: lets gcc if-convert the loops with a select
@@ -47,6 +50,7 @@ core_sources = files(
   'fortran/sph_integrator.f90',
   'fortran/sph_gauges.f90',
   'fortran/flume_api.f90',
+  'fortran/sph_gather.c',
 )
 # The modules Python sees: the particle state (numpy views) and the thin API.
 wrapped_sources = files('fortran/sph_state.f90', 'fortran/flume_api.f90')
@@ -68,7 +72,7 @@ py.extension_module('_flumecore',
   incdir_f2py / 'fortranobject.c',
   include_directories: inc,
   fortran_args: fflags,
-  c_args: ['-DNPY_NO_DEPRECATED_API=NPY_1_7_API_VERSION'],
+  c_args: cflags,
   dependencies: [py_dep, omp],
   install: true,
   subdir: 'pysph_driver',

@@ -8,9 +8,10 @@
 !> Continuity:                 drho_i/dt = sum_j m_j v_ij . grad_i W_ij  (+ delta-SPH diffusion)
 !> Pairs between two boundary particles are never formed (SPHysics).
 module sph_forces
+  use, intrinsic :: iso_c_binding, only: c_int, c_double
   use sph_kinds, only: dp, pi
   use sph_state
-  use sph_kernels, only: kernel_gradient_factors, kernel_values, KERNEL_WENDLAND
+  use sph_kernels, only: kernel_tables
   use sph_boundaries, only: repulsive_acceleration, wall_viscosity_acceleration
   use sph_eos, only: tait_density
   use sph_viscosity, only: sps_update_stress
@@ -29,13 +30,31 @@ module sph_forces
   real(dp) :: dt_force = 0.0_dp    !< sqrt(h / max|a|)
   real(dp) :: dt_sound = 0.0_dp    !< h / (c_max + h sigma)
 
-  ! per-particle factors of the pair terms, computed once per evaluation
   ! The partner data of the pair loop packed per particle (x, z, u, w, rho, p, m, c: one
-  ! 64-byte record), refreshed at each evaluation: a partner's data is then one cache line
-  ! read with scalar loads, instead of 8 vector gathers from 8 arrays (slow on CPUs whose
-  ! gathers are microcoded, e.g. AMD Zen 1/2); likewise the SPS stresses divided by rho
-  ! (tau/rho^2 with the stored tau = tau/rho), rec_sps(1:3, i) = (xx, xz, zz).
+  ! 64-byte record), refreshed at each evaluation: a partner's data is then one cache line,
+  ! which sph_gather.c transposes into the loop's buffers four partners at a time (vector
+  ! gathers from 8 arrays are slow on CPUs whose gathers are microcoded, e.g. AMD Zen 1/2);
+  ! likewise the SPS stresses divided by rho (tau/rho^2 with the stored tau = tau/rho),
+  ! rec_sps(1:3, i) = (xx, xz, zz), padded to 4 values.
   integer, parameter :: NREC = 8
+  interface
+    !> rec(:, idx(k)) -> (x, z, u, w, rho, p, m, c)(k), k = 1..n (sph_gather.c)
+    subroutine sph_gather_records(n, idx, rec, x, z, u, w, rho, p, m, c) bind(C, name='sph_gather_records')
+      import :: c_int, c_double
+      integer(c_int), value :: n
+      integer(c_int), intent(in) :: idx(*)
+      real(c_double), intent(in) :: rec(*)
+      real(c_double), intent(out) :: x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
+    end subroutine sph_gather_records
+    !> rec(1:3, idx(k)) -> (a, b, c)(k), rec of 4 fields (sph_gather.c)
+    subroutine sph_gather_records3(n, idx, rec, a, b, c) bind(C, name='sph_gather_records3')
+      import :: c_int, c_double
+      integer(c_int), value :: n
+      integer(c_int), intent(in) :: idx(*)
+      real(c_double), intent(in) :: rec(*)
+      real(c_double), intent(out) :: a(*), b(*), c(*)
+    end subroutine sph_gather_records3
+  end interface
   real(dp), allocatable :: rec(:, :), rec_sps(:, :)
 
 contains
@@ -47,7 +66,7 @@ contains
       if (size(rec, 2) == n) return
       deallocate(rec, rec_sps)
     end if
-    allocate(rec(NREC, n), rec_sps(3, n))
+    allocate(rec(NREC, n), rec_sps(4, n))
   end subroutine forces_setup
 
   !> Bytes allocated by the work arrays of the pair loop.
@@ -81,6 +100,7 @@ contains
         rec_sps(1, i) = ps%txx(i) / ps%rho(i)
         rec_sps(2, i) = ps%txz(i) / ps%rho(i)
         rec_sps(3, i) = ps%tzz(i) / ps%rho(i)
+        rec_sps(4, i) = 0.0_dp                ! padding: 4-wide loads in sph_gather.c
       end if
     end do
     !$omp end do
@@ -111,29 +131,27 @@ contains
 
   !> Rates of one particle.  Its Verlet list holds the SPH partners (fluid, and dynamic
   !> boundary particles) and then the repulsive wall partners.  The data of the SPH partners
-  !> are gathered into contiguous buffers, with the mass of partners farther than 2h set to
-  !> zero so that they add nothing; then each physics term is a short vectorised loop with
-  !> the option branches outside it.
+  !> are gathered into contiguous buffers (one cache line per partner, transposed); the
+  !> kernel is tabulated, and the pair terms are summed in one vectorised loop per
+  !> viscosity, with the option branches outside it.
   subroutine particle_rates(i, amax2, cmax, sigma, worst)
     integer, intent(in) :: i
     real(dp), intent(inout) :: amax2, cmax, sigma
     integer, intent(inout) :: worst
-    real(dp) :: rxs(MAX_LIST), rzs(MAX_LIST), r2s(MAX_LIST), rs(MAX_LIST), fs(MAX_LIST)
-    real(dp) :: ms(MAX_LIST), us(MAX_LIST), wsv(MAX_LIST), rhos(MAX_LIST), ps_(MAX_LIST)
-    real(dp) :: ws(MAX_LIST), irs(MAX_LIST), xs(MAX_LIST), zs(MAX_LIST), css(MAX_LIST)
-    real(dp) :: txs(MAX_LIST), txzs(MAX_LIST), tzs(MAX_LIST)
+    real(dp) :: r2s(MAX_LIST), fs(MAX_LIST), ws(MAX_LIST), vols(MAX_LIST)
+    real(dp) :: xs(MAX_LIST), zs(MAX_LIST), us(MAX_LIST), wsv(MAX_LIST), rhos(MAX_LIST), ps_(MAX_LIST)
+    real(dp) :: ms(MAX_LIST), css(MAX_LIST), txs(MAX_LIST), txzs(MAX_LIST), tzs(MAX_LIST)
     integer :: jw(MAX_LIST)
-    real(dp) :: rxw(MAX_LIST), rzw(MAX_LIST), r2w(MAX_LIST), fw(MAX_LIST), rsw(MAX_LIST)
-    integer :: ns, nw, nl0, ntot, k, j, ki, nin
+    real(dp) :: rxw(MAX_LIST), rzw(MAX_LIST), r2w(MAX_LIST), fw(MAX_LIST), wwall(MAX_LIST)
+    integer :: ns, nw, nl0, ntot, k, j, ki
     real(dp) :: xi, zi, ui, wi, rhoi, pi_, ci, mi, h, eta2, four_h2, irhoi2
     real(dp) :: rx, rz, r2, dvx, dvz, vr, mj, fk, pfac, mu, pij, lam, c_av, c_lam
     real(dp) :: ax, az, drho, sig, uxs, wxs, dudx, dudz, dwdx, dwdz, volj, rhobar
     real(dp) :: fxk, fzk, a2, l11, l12, l21, l22, m11, det, pj2, pgrad, c_diff
-    real(dp) :: wtx, wtz, gt, gn
-    real(dp) :: txi, txzi, tzi, sx, sxz_, sz, rsum, dinv, d2, rj2, dall
-    logical :: fluid_i, repulsive, inside, sps, kernel_done
-    real(dp) :: ih, adf, adw, q, t
+    real(dp) :: wtx, wtz, gt, gn, rt, gx, gz
+    real(dp) :: txi, txzi, tzi, rsum, dinv, d2, rj2, dall
     real(dp) :: sw, spw, srw, pten, gax, gaz, wk, pw
+    logical :: fluid_i, repulsive, sps
 
     ki = ps%kind(i)
     if (ki == INACTIVE) then
@@ -156,62 +174,9 @@ contains
     ns = nl_nsph(i)
     if (ntot >= MAX_LIST - 1) worst = max(worst, i)     ! the list was cut: clumping
 
-    ! ---- gather the SPH partners; those beyond 2h (or coincident) get zero mass.  For the
-    !      Wendland kernel F and W are computed in the same loop (the formulas of
-    !      sph_kernels), which is faster than a separate pass (not so for the quadratic
-    !      kernel, whose division is better off in its own loop).
-    ih = 1.0_dp / h
-    kernel_done = .true.
-    ! one record (cache line) per partner.  gcc vectorises the copy by loading the lanes
-    ! one by one and storing whole vectors: on a Zen 3 1.2x faster than scalar stores
-    ! (docs/performance.md); the values copied are the same either way
-    do k = 1, ns
-      j = nl(nl0 + k)
-      xs(k) = rec(1, j); zs(k) = rec(2, j); us(k) = rec(3, j); wsv(k) = rec(4, j)
-      rhos(k) = rec(5, j); ps_(k) = rec(6, j); ms(k) = rec(7, j); css(k) = rec(8, j)
-    end do
-    if (sps) then
-      do k = 1, ns
-        j = nl(nl0 + k)
-        txs(k) = rec_sps(1, j); txzs(k) = rec_sps(2, j); tzs(k) = rec_sps(3, j)
-      end do
-    end if
-    select case (cfg%kernel)
-    case (KERNEL_WENDLAND)
-      adf = -35.0_dp / (4.0_dp * pi * h**4)
-      adw = 7.0_dp / (4.0_dp * pi * h * h)
-      !$omp simd private(rx, rz, r2, inside, q, t)
-      do k = 1, ns
-        rx = xi - xs(k)
-        rz = zi - zs(k)
-        r2 = rx * rx + rz * rz
-        inside = (r2 < four_h2) .and. (r2 >= 1.0e-18_dp)
-        rxs(k) = rx; rzs(k) = rz; r2s(k) = r2
-        rs(k) = sqrt(r2)
-        ms(k) = merge(ms(k), 0.0_dp, inside)
-        q = sqrt(r2) * ih
-        t = max(1.0_dp - 0.5_dp * q, 0.0_dp)
-        fs(k) = adf * t * t * t
-        ws(k) = adw * t * t * t * t * (2.0_dp * q + 1.0_dp)
-      end do
-    case default
-      kernel_done = .false.
-      !$omp simd private(rx, rz, r2, inside)
-      do k = 1, ns
-        rx = xi - xs(k)
-        rz = zi - zs(k)
-        r2 = rx * rx + rz * rz
-        inside = (r2 < four_h2) .and. (r2 >= 1.0e-18_dp)
-        rxs(k) = rx; rzs(k) = rz; r2s(k) = r2
-        rs(k) = sqrt(r2)
-        ms(k) = merge(ms(k), 0.0_dp, inside)
-      end do
-      call kernel_gradient_factors(cfg%kernel, h, ns, rs, fs)
-    end select
-    if (ns > MAX_NEIGHBOURS) then
-      nin = count(ms(1:ns) > 0.0_dp)
-      if (nin > MAX_NEIGHBOURS) worst = max(worst, i)
-    end if
+    ! ---- gather the SPH partners' records into contiguous buffers (sph_gather.c)
+    call sph_gather_records(ns, nl(nl0 + 1:nl0 + ns), rec, xs, zs, us, wsv, rhos, ps_, ms, css)
+    if (sps) call sph_gather_records3(ns, nl(nl0 + 1:nl0 + ns), rec_sps, txs, txzs, tzs)
 
     ! ---- wall partners within 2h (repulsive boundaries)
     nw = 0
@@ -225,7 +190,21 @@ contains
       jw(nw) = j; rxw(nw) = rx; rzw(nw) = rz; r2w(nw) = r2
     end do
 
-    ! ---- SPH sums: pressure, continuity
+    ! ---- squared distances, and zero mass for the partners beyond 2h (or coincident), so
+    !      that they add nothing; then the kernel's F and W
+    !$omp simd private(rx, rz, r2)
+    do k = 1, ns
+      rx = xi - xs(k)
+      rz = zi - zs(k)
+      r2 = rx * rx + rz * rz
+      r2s(k) = r2
+      ms(k) = merge(ms(k), 0.0_dp, (r2 < four_h2) .and. (r2 >= 1.0e-18_dp))
+    end do
+    call kernel_tables(cfg%kernel, h, ns, r2s, fs, ws)
+    if (ns > MAX_NEIGHBOURS) then
+      if (count(ms(1:ns) > 0.0_dp) > MAX_NEIGHBOURS) worst = max(worst, i)
+    end if
+
     ! Wall-tangential gradient correction next to repulsive walls.  Their single layer of
     ! particles leaves the fluid's kernel support truncated, so fluid beside a vertical
     ! wall feels only part of the hydrostatic pressure gradient along the wall and sinks.
@@ -242,12 +221,13 @@ contains
       m11 = 0.0_dp
       gt = 0.0_dp
       gn = 0.0_dp
-      !$omp simd private(volj) reduction(+: m11, gt, gn)
+      !$omp simd private(volj, rt) reduction(+: m11, gt, gn)
       do k = 1, ns
         volj = ms(k) / rhos(k)
-        m11 = m11 - volj * fs(k) * (rxs(k) * wtx + rzs(k) * wtz)**2
-        gt = gt + volj * fs(k) * (rxs(k) * wtx + rzs(k) * wtz)
-        gn = gn + volj * fs(k) * (rxs(k) * wtz - rzs(k) * wtx)
+        rt = (xi - xs(k)) * wtx + (zi - zs(k)) * wtz
+        m11 = m11 - volj * fs(k) * rt**2
+        gt = gt + volj * fs(k) * rt
+        gn = gn + volj * fs(k) * ((xi - xs(k)) * wtz - (zi - zs(k)) * wtx)
       end do
       ! only where the support is cut by the wall, not along it (free surface, corners):
       ! the kernel-gradient sum then points along the wall normal
@@ -260,86 +240,104 @@ contains
         l22 = 1.0_dp + det * wtz * wtz
       end if
     end if
-    ax = 0.0_dp; az = 0.0_dp; drho = 0.0_dp; sig = 0.0_dp
+
+    ! ---- SPH sums: pressure, continuity and viscosity in one loop per viscosity (with
+    !      artificial viscosity XSPH as well; the SPS terms and, for laminar viscosity,
+    !      XSPH in loops of their own, which keep the loops' variables in registers).
+    ! Momentum: p_i/rho_i^2 + p_j/rho_j^2 = (p_j - p_i)/rho_j^2 + p_i (1/rho_i^2 + 1/rho_j^2):
+    ! the gradient part gets the corrected kernel gradient, the part that keeps particles
+    ! evenly spaced (zero for a full, uniform neighbourhood) the plain one.  One division
+    ! per pair gives 1/rho_j^2, 1/(r^2 + eta^2) and 1/(rho_i + rho_j) (= 1/(2 rhobar)).
+    ! XSPH: v_hat_i - v_i = eps sum_j m_j (v_j - v_i) W_ij / rhobar.
+    ax = 0.0_dp; az = 0.0_dp; gx = 0.0_dp; gz = 0.0_dp; drho = 0.0_dp; sig = 0.0_dp
+    uxs = 0.0_dp; wxs = 0.0_dp
     select case (cfg%viscosity)
     case (VISC_ARTIFICIAL)
-      ! pressure, continuity and Monaghan's artificial viscosity in one loop:
-      ! Pi_ij = -alpha cbar mu_ij / rhobar for approaching pairs, mu = h v.r/(r^2 + eta^2)
+      ! Monaghan's artificial viscosity: Pi_ij = -alpha cbar mu_ij / rhobar for approaching
+      ! pairs, mu = h v.r/(r^2 + eta^2)
       c_av = -cfg%alpha * h
-      !$omp simd private(mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, mu, pij, rsum, dinv, &
-      !$omp&             d2, rj2, dall) reduction(+: ax, az, drho) reduction(max: sig)
+      !$omp simd private(rx, rz, mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, mu, pij, rsum, dinv, &
+      !$omp&             d2, rj2, dall, rhobar) reduction(+: ax, az, gx, gz, drho, uxs, wxs) reduction(max: sig)
       do k = 1, ns
+        rx = xi - xs(k)
+        rz = zi - zs(k)
         mj = ms(k)
         fk = fs(k)
         dvx = ui - us(k)
         dvz = wi - wsv(k)
-        vr = dvx * rxs(k) + dvz * rzs(k)
-        ! one division gives 1/rho_j^2, 1/(r^2 + eta^2) and 1/(rho_i + rho_j)
+        vr = dvx * rx + dvz * rz
         rsum = rhoi + rhos(k)
         d2 = r2s(k) + eta2
         rj2 = rhos(k) * rhos(k)
         dall = 1.0_dp / (rj2 * d2 * rsum)
         dinv = dall * rj2                       ! 1/((r^2 + eta^2)(rho_i + rho_j))
-        irs(k) = dinv * d2                      ! 1/(rho_i + rho_j), for XSPH
+        rhobar = 2.0_dp * dinv * d2             ! 1/rhobar
         mu = vr * rsum * dinv
         sig = max(sig, merge(mu, 0.0_dp, mj > 0.0_dp))
-        ! p_i/rho_i^2 + p_j/rho_j^2 = (p_j - p_i)/rho_j^2 + p_i (1/rho_i^2 + 1/rho_j^2): the
-        ! gradient part gets the corrected kernel gradient, the part that keeps particles
-        ! evenly spaced (zero for a full, uniform neighbourhood) keeps the plain one
-        pj2 = dall * d2 * rsum
+        pj2 = dall * d2 * rsum                  ! 1/rho_j^2
         pgrad = (ps_(k) - pi_) * pj2
         pfac = pi_ * (irhoi2 + pj2)
         ! only approaching pairs (vr < 0) feel it: min(vr, 0) (a merge around a division
         ! would stop the loop from vectorising)
         pij = c_av * (ci + css(k)) * min(vr, 0.0_dp) * dinv
-        ax = ax - mj * fk * (pgrad * (l11 * rxs(k) + l12 * rzs(k)) + pfac * rxs(k)) &
-                - mj * pij * fk * rxs(k)
-        az = az - mj * fk * (pgrad * (l21 * rxs(k) + l22 * rzs(k)) + pfac * rzs(k)) &
-                - mj * pij * fk * rzs(k)
+        gx = gx - mj * fk * pgrad * rx
+        gz = gz - mj * fk * pgrad * rz
+        ax = ax - mj * fk * (pfac + pij) * rx
+        az = az - mj * fk * (pfac + pij) * rz
         drho = drho + mj * vr * fk
+        uxs = uxs - mj * dvx * ws(k) * rhobar
+        wxs = wxs - mj * dvz * ws(k) * rhobar
       end do
     case default
-      ! pressure, continuity and the laminar viscosity of Lo & Shao (2002):
-      ! sum_j 4 nu m_j (r.gradW) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij; with SPS (fluid i),
-      ! in the same loop, the SPS stress divergence
-      ! sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W (the stored tau being tau/rho)
-      ! and the velocity gradient for the next stress update.
+      ! the laminar viscosity of Lo & Shao (2002):
+      ! sum_j 4 nu m_j (r.gradW) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij; with SPS (fluid i)
+      ! the SPS stress divergence sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W (the
+      ! stored tau being tau/rho) and the velocity gradient for the next stress update.
       c_lam = 4.0_dp * cfg%nu
+      !$omp simd private(rx, rz, mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
+      !$omp&             d2, rj2, dall) reduction(+: ax, az, gx, gz, drho) reduction(max: sig)
+      do k = 1, ns
+        rx = xi - xs(k)
+        rz = zi - zs(k)
+        mj = ms(k)
+        fk = fs(k)
+        dvx = ui - us(k)
+        dvz = wi - wsv(k)
+        vr = dvx * rx + dvz * rz
+        rsum = rhoi + rhos(k)
+        d2 = r2s(k) + eta2
+        rj2 = rhos(k) * rhos(k)
+        dall = 1.0_dp / (rj2 * d2 * rsum)
+        dinv = dall * rj2
+        mu = vr * rsum * dinv
+        sig = max(sig, merge(mu, 0.0_dp, mj > 0.0_dp))
+        pj2 = dall * d2 * rsum
+        pgrad = (ps_(k) - pi_) * pj2
+        pfac = pi_ * (irhoi2 + pj2)
+        lam = c_lam * mj * r2s(k) * fk * dinv
+        gx = gx - mj * fk * pgrad * rx
+        gz = gz - mj * fk * pgrad * rz
+        ax = ax - mj * fk * pfac * rx + lam * dvx
+        az = az - mj * fk * pfac * rz + lam * dvz
+        drho = drho + mj * vr * fk
+        vols(k) = mj * rhos(k) * pj2             ! m_j / rho_j
+      end do
+      ! the SPS stress divergence and the velocity gradient in a loop of their own: with
+      ! the sums above they would not fit in the 16 vector registers of AVX2
       if (sps) then
         dudx = 0.0_dp; dudz = 0.0_dp; dwdx = 0.0_dp; dwdz = 0.0_dp
         txi = rec_sps(1, i); txzi = rec_sps(2, i); tzi = rec_sps(3, i)
-        !$omp simd private(mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
-        !$omp&             fxk, fzk, volj, sx, sxz_, sz, d2, rj2, dall) &
-        !$omp&     reduction(+: ax, az, drho, dudx, dudz, dwdx, dwdz) reduction(max: sig)
+        !$omp simd private(dvx, dvz, fxk, fzk, volj) &
+        !$omp&     reduction(+: ax, az, dudx, dudz, dwdx, dwdz)
         do k = 1, ns
-          mj = ms(k)
-          fk = fs(k)
+          fxk = fs(k) * (xi - xs(k))
+          fzk = fs(k) * (zi - zs(k))
+          ax = ax + ms(k) * ((txi + txs(k)) * fxk + (txzi + txzs(k)) * fzk)
+          az = az + ms(k) * ((txzi + txzs(k)) * fxk + (tzi + tzs(k)) * fzk)
+          ! velocity gradient: sum_j V_j (v_j - v_i) (x) grad W, v_j - v_i = -dv
           dvx = ui - us(k)
           dvz = wi - wsv(k)
-          vr = dvx * rxs(k) + dvz * rzs(k)
-          rsum = rhoi + rhos(k)
-          d2 = r2s(k) + eta2
-          rj2 = rhos(k) * rhos(k)
-          dall = 1.0_dp / (rj2 * d2 * rsum)
-          dinv = dall * rj2
-          mu = vr * rsum * dinv
-          sig = max(sig, merge(mu, 0.0_dp, mj > 0.0_dp))
-          pj2 = dall * d2 * rsum
-          pgrad = (ps_(k) - pi_) * pj2
-          pfac = pi_ * (irhoi2 + pj2)
-          lam = c_lam * mj * r2s(k) * fk * dinv
-          fxk = fk * rxs(k)
-          fzk = fk * rzs(k)
-          sx = txi + txs(k)
-          sxz_ = txzi + txzs(k)
-          sz = tzi + tzs(k)
-          ax = ax - mj * fk * (pgrad * (l11 * rxs(k) + l12 * rzs(k)) + pfac * rxs(k)) + lam * dvx &
-                  + mj * (sx * fxk + sxz_ * fzk)
-          az = az - mj * fk * (pgrad * (l21 * rxs(k) + l22 * rzs(k)) + pfac * rzs(k)) + lam * dvz &
-                  + mj * (sxz_ * fxk + sz * fzk)
-          drho = drho + mj * vr * fk
-          ! velocity gradient: sum_j V_j (v_j - v_i) (x) grad W, v_j - v_i = -dv
-          volj = mj * rhos(k) * pj2              ! m_j / rho_j
+          volj = vols(k)
           dudx = dudx - volj * dvx * fxk
           dudz = dudz - volj * dvx * fzk
           dwdx = dwdx - volj * dvz * fxk
@@ -348,32 +346,27 @@ contains
         ps%sxx(i) = dudx
         ps%szz(i) = dwdz
         ps%sxz(i) = 0.5_dp * (dudz + dwdx)
-      else
-        !$omp simd private(mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
-        !$omp&             d2, rj2, dall) reduction(+: ax, az, drho) reduction(max: sig)
+      end if
+      ! XSPH in a loop of its own: in the loops above its two sums would push the SPS loop's
+      ! variables out of the 16 vector registers
+      if (cfg%eps_xsph > 0.0_dp .and. fluid_i) then
+        !$omp simd reduction(+: uxs, wxs)
         do k = 1, ns
-          mj = ms(k)
-          fk = fs(k)
-          dvx = ui - us(k)
-          dvz = wi - wsv(k)
-          vr = dvx * rxs(k) + dvz * rzs(k)
-          rsum = rhoi + rhos(k)
-          d2 = r2s(k) + eta2
-          rj2 = rhos(k) * rhos(k)
-          dall = 1.0_dp / (rj2 * d2 * rsum)
-          dinv = dall * rj2
-          mu = vr * rsum * dinv
-          sig = max(sig, merge(mu, 0.0_dp, mj > 0.0_dp))
-          pj2 = dall * d2 * rsum
-          pgrad = (ps_(k) - pi_) * pj2
-          pfac = pi_ * (irhoi2 + pj2)
-          lam = c_lam * mj * r2s(k) * fk * dinv
-          ax = ax - mj * fk * (pgrad * (l11 * rxs(k) + l12 * rzs(k)) + pfac * rxs(k)) + lam * dvx
-          az = az - mj * fk * (pgrad * (l21 * rxs(k) + l22 * rzs(k)) + pfac * rzs(k)) + lam * dvz
-          drho = drho + mj * vr * fk
+          uxs = uxs - ms(k) * (ui - us(k)) * ws(k) * 2.0_dp / (rhoi + rhos(k))
+          wxs = wxs - ms(k) * (wi - wsv(k)) * ws(k) * 2.0_dp / (rhoi + rhos(k))
         end do
       end if
     end select
+    ! the pressure-gradient part, (corrected) L grad W summed: L sum(...) (L is i's own)
+    ax = ax + (l11 * gx + l12 * gz)
+    az = az + (l21 * gx + l22 * gz)
+    if (cfg%eps_xsph > 0.0_dp .and. fluid_i) then
+      uxs = cfg%eps_xsph * uxs
+      wxs = cfg%eps_xsph * wxs
+    else
+      uxs = 0.0_dp
+      wxs = 0.0_dp
+    end if
 
     ! ---- extrapolated walls: the density the fluid around wall particle i implies, from
     !      the generalised wall condition of Adami, Hu & Adams (2012)
@@ -389,8 +382,6 @@ contains
     !      so the pair term p_f/rho_f^2 + p_w/rho_w^2 never draws fluid in tension (next to a
     !      decelerating paddle, at the free surface) into the wall.
     if (.not. fluid_i .and. cfg%boundary == BC_EXTRAPOLATED) then
-      if (.not. kernel_done) call kernel_values(cfg%kernel, h, ns, rs, ws)
-      kernel_done = .true.
       sw = 0.0_dp; spw = 0.0_dp; srw = 0.0_dp; pten = 0.0_dp
       gax = -ps%ax(i)                             ! (g - a_w), g = (0, -g)
       gaz = -cfg%g - ps%az(i)
@@ -398,7 +389,7 @@ contains
         wk = merge(ws(k), 0.0_dp, ms(k) > 0.0_dp)
         sw = sw + wk
         spw = spw + ps_(k) * wk
-        srw = srw + rhos(k) * wk * (gax * rxs(k) + gaz * rzs(k))
+        srw = srw + rhos(k) * wk * (gax * (xi - xs(k)) + gaz * (zi - zs(k)))
         if (wk > 0.0_dp) pten = max(pten, -ps_(k))
       end do
       pw = 0.0_dp
@@ -423,34 +414,10 @@ contains
       end do
     end if
 
-    ! ---- XSPH: v_hat_i = eps sum_j m_j (v_j - v_i) W_ij / rhobar
-    uxs = 0.0_dp; wxs = 0.0_dp
-    if (cfg%eps_xsph > 0.0_dp .and. fluid_i) then
-      if (.not. kernel_done) call kernel_values(cfg%kernel, h, ns, rs, ws)
-      ! 1/rhobar = 2/(rho_i + rho_j); the artificial viscosity loop stored 1/(rho_i + rho_j)
-      if (cfg%viscosity /= VISC_ARTIFICIAL) then
-        !$omp simd
-        do k = 1, ns
-          irs(k) = 1.0_dp / (rhoi + rhos(k))
-        end do
-      end if
-      !$omp simd private(rhobar) reduction(+: uxs, wxs)
-      do k = 1, ns
-        rhobar = 2.0_dp * irs(k)                ! 1 / rhobar
-        uxs = uxs + ms(k) * (us(k) - ui) * ws(k) * rhobar
-        wxs = wxs + ms(k) * (wsv(k) - wi) * ws(k) * rhobar
-      end do
-      uxs = cfg%eps_xsph * uxs
-      wxs = cfg%eps_xsph * wxs
-    end if
-
     ! ---- repulsive walls: force on fluid i from wall particles, or (for a wall particle i)
     !      the reaction of the fluid particles it repels
     if (nw > 0) then
-      do k = 1, nw
-        rsw(k) = sqrt(r2w(k))
-      end do
-      call kernel_gradient_factors(cfg%kernel, h, nw, rsw, fw)
+      call kernel_tables(cfg%kernel, h, nw, r2w, fw, wwall)
       if (fluid_i) then
         do k = 1, nw
           j = jw(k)
