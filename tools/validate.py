@@ -273,6 +273,11 @@ IRR_REPEAT = 15 * IRR_TP             # 19.5 s: 1/Tp is the 15th harmonic, so the
 IRR_LENGTH = 8.0                     # the wall's reflection of the last waves takes 13 s back to the gauges
 IRR_ALONG = (2.0, 4.0, 6.0, 7.5)     # the wave height along the flume (damping), not analysed for the criteria
 IRR_WALLS = ("repulsive", "dynamic", "extrapolated")   # the walls the wall flume is run with
+# The absorption is also read over the first-order band: Mansard & Funke's separation is
+# linear, and above 1.5 fp the bound second harmonics (2 fp, travelling with their
+# primaries) outweigh the free waves in both directions.  Fixed before the dp = 0.01 m
+# gauge-delay run (docs/validation/notes.md, section 5).
+IRR_FIRST_ORDER = (0.5, 1.5)
 
 
 def _group_velocity(f: float) -> float:
@@ -307,9 +312,10 @@ def _walls_tag(boundary: str) -> str:
     return "" if boundary == "repulsive" else f"{boundary}_"
 
 
-def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False) -> str:
-    """Run directory of the wall flume."""
-    return f"irregular_wall_{_walls_tag(boundary)}{control}{'_calibrated' if calibrated else ''}_dp{dp:g}"
+def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False, delay: bool = False) -> str:
+    """Run directory of the wall flume (the gauge delay changes only the absorbing paddle)."""
+    tag = "_delay" if delay and control == "absorbing" else ""
+    return f"irregular_wall_{_walls_tag(boundary)}{control}{tag}{'_calibrated' if calibrated else ''}_dp{dp:g}"
 
 
 def _walls(r: dict) -> str:
@@ -318,15 +324,17 @@ def _walls(r: dict) -> str:
 
 def _irr_key(r: dict) -> str:
     """results.json key and figure name of a wall-flume record."""
-    return f"irregular_{_walls_tag(_walls(r))}dp{r['dp']:g}"
+    return f"irregular_{_walls_tag(_walls(r))}{'delay_' if r.get('absorber_delay') else ''}dp{r['dp']:g}"
 
 
-def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive") -> str:
+def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive",
+                    absorber_delay: bool = False) -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
     docs/validation/damping.md, but the absorbing paddle fails over them: section 5's notes),
-    or as the same layers held at the fluid's pressure ("extrapolated")."""
+    or as the same layers held at the fluid's pressure ("extrapolated").  absorber_delay: the
+    absorbing paddle reads its gauge D/sqrt(g d) earlier (`paddle.absorber_delay`)."""
     w = irregular_windows()
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
     calibration = "" if gains is None else "gains = [" + ", ".join(f"[{f:.5f}, {g:.4f}]" for f, g in gains) + "]"
@@ -355,6 +363,7 @@ snapshot_interval = 2.0
 [paddle]
 type = "piston"
 control = "{control}"
+{"absorber_delay = true" if absorber_delay and control == "absorbing" else ""}
 [wave]
 {calibration}
 type = "irregular"
@@ -393,7 +402,8 @@ def _separation(run_dir: Path, window):
     return mansard_funke(E, x, dt, D, band=band), tu, x, band, E
 
 
-def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary: str = "repulsive") -> dict:
+def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary: str = "repulsive",
+              absorber_delay: bool = False) -> dict:
     """Must show 1 of issue 9 in one flume: 8 m, flat, closed by a vertical wall.
 
     Generation: the spectrum of the incident wave (Mansard & Funke) over one repeat period
@@ -405,13 +415,14 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
     from pysph_driver.output import RunFile
     w = irregular_windows()
     out: dict = {"dp": dp, "hs": IRR_HS, "tp": IRR_TP, "gauges": list(IRR_SEP), "length": IRR_LENGTH,
-                 "repeat_period": IRR_REPEAT, "design": "wall flume, repeat period, stop", "boundary": boundary}
+                 "repeat_period": IRR_REPEAT, "design": "wall flume, repeat period, stop", "boundary": boundary,
+                 "absorber_delay": absorber_delay}
     runs = {}
     for control in controls:             # the absorbing run first: the generation is measured on it
-        run_dir = RUNS / _irr_name(control, dp, boundary)
+        run_dir = RUNS / _irr_name(control, dp, boundary, delay=absorber_delay)
         case = RUNS / f"{run_dir.name}.toml"
         case.parent.mkdir(parents=True, exist_ok=True)
-        case.write_text(_irregular_case(dp, control, boundary=boundary))
+        case.write_text(_irregular_case(dp, control, boundary=boundary, absorber_delay=absorber_delay))
         runs[control] = (run_dir, _run(case, run_dir, [], threads))
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
@@ -429,15 +440,20 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
                          "Hm0_error": sep.Hm0_incident / IRR_HS - 1.0, "Tp_error": tp_inc / IRR_TP - 1.0,
                          "f": sep.freq.tolist(), "S_incident": sep.S_I.tolist(), "S_reflected": sep.S_R.tolist(),
                          "f_target": tsep.freq.tolist(), "S_target": tsep.S_I.tolist()}
-    out["absorption"] = {"window": list(w["absorption"]), "stop_time": w["stop_time"]}
+    out["absorption"] = {"window": list(w["absorption"]), "stop_time": w["stop_time"],
+                         "first_order_band_fp": list(IRR_FIRST_ORDER)}
     for control, (run_dir, wall) in runs.items():
-        sep, *_ = _separation(run_dir, w["absorption"])
+        sep, _, x, _, E = _separation(run_dir, w["absorption"])
+        first = mansard_funke(E, x, 0.01, D, band=(IRR_FIRST_ORDER[0] / IRR_TP, IRR_FIRST_ORDER[1] / IRR_TP))
         with RunFile(run_dir) as rf:
             p = rf.series("paddle")
         g0 = (p["time"] >= gen_window[0]) & (p["time"] <= gen_window[1])
         out["absorption"][control] = {"Hm0_towards_paddle": sep.Hm0_reflected,
                                       "Hm0_from_paddle": sep.Hm0_incident,
                                       "ratio": sep.Hm0_incident / sep.Hm0_reflected, "wall_s": wall,
+                                      "Hm0_towards_paddle_first_order": first.Hm0_reflected,
+                                      "Hm0_from_paddle_first_order": first.Hm0_incident,
+                                      "ratio_first_order": first.Hm0_incident / first.Hm0_reflected,
                                       "paddle_mean_x": float(np.mean(p["x"][g0])),
                                       "paddle_min_x": float(np.min(p["x"][g0])),
                                       "paddle_max_x": float(np.max(p["x"][g0])),
@@ -446,14 +462,14 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
     return out
 
 
-def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive") -> dict:
+def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", absorber_delay: bool = False) -> dict:
     """The generation again with the flume's calibration (`pysph-driver calibrate`) made from
     the absorbing run at the same dp: the gains are each component's target over measured
     incident amplitude at the separation gauges."""
     from pysph_driver.analysis import calibration_gains, mansard_funke
     from pysph_driver import waves
     w = irregular_windows()
-    base = RUNS / _irr_name("absorbing", dp, boundary)
+    base = RUNS / _irr_name("absorbing", dp, boundary, delay=absorber_delay)
     if not _complete(base):
         raise SystemExit(f"calibration needs the complete run {base} (python tools/validate.py --only irregular)")
     gen_window = w["generation"]
@@ -461,9 +477,9 @@ def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive") -
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
     gains = calibration_gains(E, x, 0.01, D, wave, gen_window[0])
-    run_dir = RUNS / _irr_name("absorbing", dp, boundary, calibrated=True)
+    run_dir = RUNS / _irr_name("absorbing", dp, boundary, calibrated=True, delay=absorber_delay)
     case = RUNS / f"{run_dir.name}.toml"
-    case.write_text(_irregular_case(dp, "absorbing", gains, boundary))
+    case.write_text(_irregular_case(dp, "absorbing", gains, boundary, absorber_delay))
     wall = _run(case, run_dir, [], threads)
     sep, tu, x, band, _ = _separation(run_dir, gen_window)
     target = np.vstack([wave.elevation(xx, tu) for xx in x])
@@ -482,7 +498,8 @@ def irregular_figure(r: dict) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     g, a = r["generation"], r["absorption"]
-    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r)) for c in ("absorbing", "none") if c in a}
+    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r), delay=r.get("absorber_delay", False))
+                for c in ("absorbing", "none") if c in a}
     fig, ax = plt.subplots(1 + len(run_dirs), 1, figsize=(8, 3.4 * (1 + len(run_dirs))))
     ax[0].plot(g["f_target"], g["S_target"], "k.-", lw=1, label="target signal")
     ax[0].plot(g["f"], g["S_incident"], "o-", ms=3, label=f"incident (Mansard & Funke), Hm0 {g['Hm0_incident']:.4f} m")
@@ -598,8 +615,9 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
     # irregular: kept per walls and dp; "irregular" (the section's text) is the finest repulsive-wall one
     if irr is not None:
         results[_irr_key(irr)] = irr
-    irr_runs = sorted((v for k, v in results.items() if k.startswith(tuple(f"irregular_{_walls_tag(b)}dp" for b in IRR_WALLS))),
-                      key=lambda r: (_walls(r) != "repulsive", r["dp"]))
+    irr_runs = sorted((v for k, v in results.items()
+                       if k.startswith(tuple(f"irregular_{_walls_tag(b)}{d}dp" for b in IRR_WALLS for d in ("", "delay_")))),
+                      key=lambda r: (_walls(r) != "repulsive", r["dp"], bool(r.get("absorber_delay"))))
     if irr_runs:
         results["irregular"] = irr_runs[0]
     if dens is not None:
@@ -748,25 +766,33 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   "components up to 2/Tp generated before have passed the gauges and the wall's reflection "
                   "of them is arriving for the first time: every wave moving away from the paddle is its "
                   "reflection. The reflected Hm0 is that Hm0 over the Hm0 arriving; the plain piston is "
-                  "the control (a fixed wall reflects all).", "",
+                  "the control (a fixed wall reflects all). It is given over the band above and over the "
+                  f"first-order band {IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp: the separation is "
+                  "linear, and above 1.5 fp the bound second harmonics, which travel with their primaries, "
+                  "outweigh the free waves (the band was fixed before the dp = 0.01 m gauge-delay run; "
+                  "the records before it were not analysed over it).", "",
                   "| walls | dp (m) | Hm0 incident (m) | error (within 10 %) | Tp incident (s) | error (within 5 %) | "
-                  "Hm0 of the wall's reflection (m) | reflected / arriving Hm0, absorbing paddle (below 10 %) | "
-                  "plain piston | mean paddle position (absorbing, plain) (mm) |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "Hm0 of the wall's reflection (m) | reflected / arriving Hm0, absorbing paddle, 0.5-3 fp | "
+                  f"the same over {IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp (below 10 %) | "
+                  "plain piston, 0.5-3 fp | mean paddle position (absorbing, plain) (mm) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for c in irr_runs:
             g, a = c["generation"], c["absorption"]
             none = a.get("none")
-            lines.append(f"| {_walls(c)} | {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
+            first = a["absorbing"].get("ratio_first_order")
+            walls = _walls(c) + (", gauge delay" if c.get("absorber_delay") else "")
+            lines.append(f"| {walls} | {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
                          f"{g['Tp_incident']:.3f} | {100 * g['Tp_error']:+.1f} % | {g['Hm0_reflected']:.4f} | "
                          f"{100 * a['absorbing']['ratio']:.1f} % | "
+                         + (f"{100 * first:.1f} % | " if first is not None else "not recorded | ")
                          + (f"{100 * none['ratio']:.1f} % | " if none else "not run | ")
                          + f"{1000 * a['absorbing']['paddle_mean_x']:+.1f}, "
                          + (f"{1000 * none['paddle_mean_x']:+.1f} |" if none else "- |"))
             k = c.get("generation_calibrated")
             if k:
-                lines.append(f"| {_walls(c)} | {c['dp']:g}, calibrated | {k['Hm0_incident']:.4f} | {100 * k['Hm0_error']:+.1f} % | "
+                lines.append(f"| {walls} | {c['dp']:g}, calibrated | {k['Hm0_incident']:.4f} | {100 * k['Hm0_error']:+.1f} % | "
                              f"{k['Tp_incident']:.3f} | {100 * k['Tp_error']:+.1f} % | {k['Hm0_reflected']:.4f} | "
-                             "| | |")
+                             "| | | |")
         g, a = r["generation"], r["absorption"]
         lines += ["", f"At dp = {r['dp']:g} m the target signal over the window has Hm0 "
                   f"{g['Hm0_target_record']:.4f} m and Tp {g['Tp_target_record']:.3f} s (the discretised "
@@ -809,6 +835,8 @@ def main() -> int:
                     help="irregular: the paddles run in the wall flume (absorbing first; none is the control)")
     ap.add_argument("--irr-boundary", choices=IRR_WALLS, default="repulsive",
                     help="irregular: the walls of the wall flume (bed, paddle, end wall)")
+    ap.add_argument("--irr-absorber-delay", action="store_true",
+                    help="irregular: the absorbing paddle reads its gauge D/sqrt(g d) earlier (paddle.absorber_delay)")
     ap.add_argument("--irr-calibrated", action="store_true",
                     help="irregular: the generation again with the flume's calibration from the run at --irr-dp")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
@@ -848,9 +876,10 @@ def main() -> int:
         controls = tuple(c.strip() for c in args.irr_controls.split(","))
         if controls[0] != "absorbing" or not set(controls) <= {"absorbing", "none"}:
             raise SystemExit("--irr-controls: absorbing first, then optionally none")
-        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary)
+        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary, args.irr_absorber_delay)
         if args.irr_calibrated:
-            irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary)
+            irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary,
+                                                                args.irr_absorber_delay)
         irregular_figure(irr)
     dens = None
     if args.only == "density":          # three runs: only on request
