@@ -1,0 +1,56 @@
+"""The wall flume of tools/validate.py (issue 9, Must show 1): its cases are valid and say what
+the report says they are, and its windows follow from the group velocities as documented."""
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+
+import pytest
+
+from conftest import REPO
+
+
+@pytest.fixture(scope="module")
+def validate():
+    spec = importlib.util.spec_from_file_location("validate_tool", REPO / "tools" / "validate.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod           # its dataclasses look their module up
+    spec.loader.exec_module(mod)
+    yield mod
+    del sys.modules[spec.name]
+
+
+@pytest.mark.parametrize("delay", [False, True])
+def test_wall_flume_cases_load(validate, delay):
+    from pysph_driver.case import case_from_text, validate_case
+    absorbing = case_from_text(validate._irregular_case(0.02, "absorbing", absorber_delay=delay), "absorbing")
+    plain = case_from_text(validate._irregular_case(0.02, "none", absorber_delay=delay), "none")
+    validate_case(absorbing)
+    validate_case(plain)
+    assert absorbing.paddle.control == "absorbing" and plain.paddle.control == "none"
+    # the gauge delay is a setting of the absorber: the plain piston's run is the same either way
+    assert absorbing.paddle.absorber_delay is delay
+    assert plain.paddle.absorber_delay is False
+    assert validate._irr_name("none", 0.02, "repulsive", delay=delay) == "irregular_wall_none_dp0.02"
+    assert validate._irr_name("absorbing", 0.02, "repulsive", delay=delay).endswith(
+        "absorbing_delay_dp0.02" if delay else "absorbing_dp0.02")
+    assert absorbing.wave.stop_time == pytest.approx(validate.irregular_windows()["stop_time"])
+
+
+def test_wall_flume_windows(validate):
+    w = validate.irregular_windows()
+    g0, g1 = w["generation"]
+    a0, a1 = w["absorption"]
+    # one repeat period of generation, then the stop, then the window where only the wall's
+    # reflection arrives and all that leaves the paddle is its reflection of it
+    assert g1 - g0 == pytest.approx(validate.IRR_REPEAT)
+    assert g1 == w["stop_time"] < a0 < a1 < w["t_end"]
+    # the peak's reflection of the last waves needs 2 L - x_first at the group velocity
+    # (the window's ends are rounded inwards to 0.1 s)
+    cg = validate._group_velocity(1.0 / validate.IRR_TP)
+    back = (2 * validate.IRR_LENGTH - min(validate.IRR_SEP)) / cg
+    assert back - 0.1 < a1 - w["stop_time"] <= back
+    # finite-depth group velocity at fp: between the deep- and shallow-water limits
+    assert 9.81 * validate.IRR_TP / (4 * math.pi) < cg < math.sqrt(9.81 * validate.D)
+    assert validate.IRR_FIRST_ORDER[0] == 0.5 and validate.IRR_FIRST_ORDER[1] < 2.0
