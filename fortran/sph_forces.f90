@@ -22,6 +22,11 @@ module sph_forces
   public :: rate_amax, rate_cmax, rate_sigma, dt_force, dt_sound
 
   integer, parameter :: MAX_NEIGHBOURS = 512
+  ! Length of the pair loop's buffers: MAX_LIST entries would make each buffer a multiple of
+  ! 4 KiB long, so that entry k of every buffer fell into the same L1 cache set and the
+  ! dozen buffers a loop reads (8-way sets) evicted one another.  56 more entries (7 cache
+  ! lines) give each buffer its own sets.
+  integer, parameter :: LB = MAX_LIST + 56
 
   ! statistics of the last evaluation, used for the variable time step
   real(dp) :: rate_amax = 0.0_dp   !< max |a| of fluid particles (gravity included)
@@ -138,11 +143,11 @@ contains
     integer, intent(in) :: i
     real(dp), intent(inout) :: amax2, cmax, sigma
     integer, intent(inout) :: worst
-    real(dp) :: r2s(MAX_LIST), fs(MAX_LIST), ws(MAX_LIST), vols(MAX_LIST)
-    real(dp) :: xs(MAX_LIST), zs(MAX_LIST), us(MAX_LIST), wsv(MAX_LIST), rhos(MAX_LIST), ps_(MAX_LIST)
-    real(dp) :: ms(MAX_LIST), css(MAX_LIST), txs(MAX_LIST), txzs(MAX_LIST), tzs(MAX_LIST)
-    integer :: jw(MAX_LIST)
-    real(dp) :: rxw(MAX_LIST), rzw(MAX_LIST), r2w(MAX_LIST), fw(MAX_LIST), wwall(MAX_LIST)
+    real(dp) :: r2s(LB), fs(LB), ws(LB), vols(LB)
+    real(dp) :: xs(LB), zs(LB), us(LB), wsv(LB), rhos(LB), ps_(LB)
+    real(dp) :: ms(LB), css(LB), txs(LB), txzs(LB), tzs(LB)
+    integer :: jw(LB)
+    real(dp) :: rxw(LB), rzw(LB), r2w(LB), fw(LB), wwall(LB)
     integer :: ns, nw, nl0, ntot, k, j, ki
     real(dp) :: xi, zi, ui, wi, rhoi, pi_, ci, mi, h, eta2, four_h2, irhoi2
     real(dp) :: rx, rz, r2, dvx, dvz, vr, mj, fk, pfac, mu, pij, lam, c_av, c_lam
