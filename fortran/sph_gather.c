@@ -3,10 +3,10 @@
 
    A record is 4 or 8 doubles (one cache line for 8).  With AVX2 four records are loaded
    as 4-wide vectors and transposed in registers (unpack + 128-bit permute), so that each
-   buffer is written a whole vector at a time: on an AMD Zen 2 about 2.5 ns per partner for
-   8 fields, against about 3.8 ns for the lane-by-lane inserts gcc makes of the same copy
-   written in Fortran (docs/performance.md).  Without AVX2 the plain copy runs; the values
-   copied are the same either way. */
+   buffer is written a whole vector at a time, instead of the lane-by-lane inserts gcc makes
+   of the same copy written in Fortran (about 1.5x faster on an AMD Zen 2,
+   docs/performance.md).  Without AVX2 the plain copy runs; the values copied are the same
+   either way. */
 #include <stddef.h>
 #ifdef __AVX2__
 #include <immintrin.h>

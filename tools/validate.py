@@ -522,8 +522,11 @@ def irregular_figure(r: dict) -> None:
             ax[1 + i].axvspan(*win, color=col, alpha=0.12)
         ax[1 + i].axvline(a["stop_time"], color="k", ls=":", lw=1)
         v = a[control]
-        ax[1 + i].set_title(f"paddle {control}: eta at x = {x[j]:g} m; green: generation window, red: "
-                            f"absorption window (leaving / arriving = {100 * v['ratio']:.1f} %)", fontsize=9)
+        first = (f", {IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp: {100 * v['ratio_first_order']:.1f} %"
+                 if "ratio_first_order" in v else "")
+        ax[1 + i].set_title(f"paddle {control}{' (gauge delay)' if r.get('absorber_delay') and control == 'absorbing' else ''}: "
+                            f"eta at x = {x[j]:g} m; green: generation window, red: absorption window\n"
+                            f"(leaving / arriving = {100 * v['ratio']:.1f} % over 0.5-3 fp{first})", fontsize=9)
         ax[1 + i].set_ylabel("eta (m)")
     ax[-1].set_xlabel("t (s)")
     fig.tight_layout()
