@@ -13,6 +13,16 @@ SHARED = (REPO / ".." / "shared").resolve()
 CASES = REPO / "cases"
 
 
+def load_tool(name: str):
+    """A script of tools/ as a module (the tools are not part of the package)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(f"tool_{name}", REPO / "tools" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod           # dataclasses in a tool look their module up
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def still_water_case(boundary: str = "repulsive", dp: float = 0.01, t_end: float = 2.0,
                      extra: str = "", lattice: str = "sc") -> str:
     """TOML of the 1 m x 0.5 m still-water tank of issue 2."""

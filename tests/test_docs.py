@@ -2,20 +2,16 @@
 from the case dataclasses and lists every key; the example script of docs/api.md runs."""
 from __future__ import annotations
 
-import importlib.util
 import re
 from pathlib import Path
 
-from conftest import REPO
+from conftest import REPO, load_tool
 
 DOCS = REPO / "docs"
 
 
 def _generator():
-    spec = importlib.util.spec_from_file_location("gen_case_reference", REPO / "tools" / "gen_case_reference.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_tool("gen_case_reference")
 
 
 def test_case_reference_is_up_to_date():

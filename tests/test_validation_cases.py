@@ -2,23 +2,16 @@
 the report says they are, and its windows follow from the group velocities as documented."""
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
 
 import pytest
 
-from conftest import REPO
+from conftest import load_tool
 
 
 @pytest.fixture(scope="module")
 def validate():
-    spec = importlib.util.spec_from_file_location("validate_tool", REPO / "tools" / "validate.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod           # its dataclasses look their module up
-    spec.loader.exec_module(mod)
-    yield mod
-    del sys.modules[spec.name]
+    return load_tool("validate")
 
 
 @pytest.mark.parametrize("delay", [False, True])
