@@ -46,6 +46,7 @@ SCHEMES = ("predictor_corrector", "verlet", "symplectic")
 LATTICES = ("sc", "bcc", "hex")
 PADDLE_TYPES = ("none", "piston", "flap", "prescribed")
 CONTROLS = ("none", "absorbing")
+ABSORBER_GAINS = ("long_wave", "dispersive")
 WAVE_TYPES = ("regular", "irregular")
 
 
@@ -198,6 +199,11 @@ class Paddle:
                                 "paddle, gauge_offset / sqrt(g d), so that the correction meets the reflected wave when it "
                                 "reaches the paddle (without it a gauge at distance D leaves a reflection of about k D / 2)")
     absorption_depth: float | None = spec(None, unit="m", doc="depth d in U_R = eta_R sqrt(g/d) (default: still_water_depth)")
+    absorber_gain: str = spec("long_wave", doc="absorbing: long_wave (U_R = eta_R sqrt(g/d), Eq. 15) or dispersive "
+                              "(a filter fitted to Biesel's piston transfer function and the travel time from the gauge "
+                              "over absorber_band; it sets its own delay)", choices=ABSORBER_GAINS)
+    absorber_band: list = spec(factory=list, unit="Hz", doc="dispersive: the frequencies [f_low, f_high] the absorber's "
+                               "filter is fitted over (default: 0.5-1.5 times the wave's (peak) frequency)")
     flap_hinge_depth: float = spec(0.0, unit="m", doc="flap: hinge distance below the bed", ge=0.0)
     motion_file: str = spec("", doc="prescribed: file with columns time, x, u")
     strokes: list = spec(factory=list, unit="m",
@@ -486,6 +492,26 @@ def bed_height(bed: list[list[float]], x: float) -> float:
     return zs[-1]
 
 
+def _check_absorber(pa: Paddle, src: str) -> None:
+    """The dispersive absorber's options: it fits its own delay and follows the depth at the paddle."""
+    if pa.absorber_band:
+        pa.absorber_band = _numbers(pa.absorber_band, 2, "paddle.absorber_band", src)
+        if not 0.0 < pa.absorber_band[0] < pa.absorber_band[1]:
+            raise InputError("the band needs 0 < f_low < f_high (Hz)", src, key="paddle.absorber_band")
+    if pa.absorber_gain == "long_wave":
+        if pa.absorber_band:
+            raise InputError('only used with paddle.absorber_gain = "dispersive"', src, key="paddle.absorber_band")
+        return
+    if pa.control != "absorbing" or pa.type != "piston" or pa.strokes:
+        raise InputError('only for a piston with control = "absorbing"', src, key="paddle.absorber_gain")
+    if pa.absorber_delay:
+        raise InputError('not used with absorber_gain = "dispersive", whose filter fits its own delay',
+                         src, key="paddle.absorber_delay")
+    if pa.absorption_depth is not None:
+        raise InputError('not used with absorber_gain = "dispersive", which follows the depth at the paddle',
+                         src, key="paddle.absorption_depth")
+
+
 def validate_case(case: Case) -> None:
     src = case.source
     fl, wa, pa = case.flume, case.water, case.paddle
@@ -579,6 +605,7 @@ def validate_case(case: Case) -> None:
         if depth_at_paddle <= 0:
             raise InputError("the paddle stands in no water", src, key="paddle.x")
         pa.strokes = [_numbers(s, 4, f"paddle.strokes[{i}]", src) for i, s in enumerate(pa.strokes)]
+        _check_absorber(pa, src)
         if pa.type == "piston" and not pa.strokes and case.wave.type == "regular":
             from . import waves
             limit = float(waves.breaking_limit_height(case.wave.period, depth_at_paddle, case.physics.g))

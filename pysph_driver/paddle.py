@@ -125,7 +125,10 @@ class AbsorbingPiston(_PistonBase):
     x_mean: float = 0.0     # low-pass filtered paddle drift (displacement minus target)
     eta_r_mean: float = 0.0  # low-pass filtered eta_R (the slow part the high-pass removes)
     delay: float = 0.0      # s: eta_R is used this long after it was measured (absorber_delay)
+    shelf_level: float = 1.0  # dispersive gain: a in H(s) = a + (1 - a) / (1 + s / shelf_pole)
+    shelf_pole: float = 0.0   # rad/s; 0: the long-wave gain alone
     _hist: list = field(default_factory=list)   # recent (t, eta_R) for the delay
+    _lp: list = field(default_factory=lambda: [0.0, 0.0, 0.0])   # shelf's low-pass: t, input, output
 
     _dt: float = 0.0
 
@@ -152,7 +155,8 @@ class AbsorbingPiston(_PistonBase):
                 a = min(1.0, self._dt / self.highpass_time_constant)
                 self.eta_r_mean += a * (eta_r - self.eta_r_mean)
                 eta_r -= self.eta_r_mean
-            self.eta_reflected = self._delayed(t, eta_r) if self.delay > 0.0 else eta_r
+            eta_r = self._delayed(t, eta_r) if self.delay > 0.0 else eta_r
+            self.eta_reflected = self._shelf(t, eta_r) if self.shelf_pole > 0.0 else eta_r
         if self.drift_correction:
             # exponential moving average of the displacement away from the target motion
             drift = self.x - float(self.wave.paddle_position(t))
@@ -182,10 +186,22 @@ class AbsorbingPiston(_PistonBase):
         t1, e1 = self._hist[1]
         return e0 + (e1 - e0) * (ts - t0) / (t1 - t0)
 
+    def _shelf(self, t: float, eta_r: float) -> float:
+        """The dispersive gain's filter H(s) = a + (1 - a) / (1 + s / w_p) (see
+        :func:`fit_dispersive_absorber`).  The one-pole low-pass dy/dt = w_p (x - y) is
+        integrated exactly for an input linear over the step, whatever the step."""
+        t0, x0, y = self._lp
+        h, w = t - t0, self.shelf_pole
+        if h > 0.0:
+            slope = (eta_r - x0) / h
+            y = eta_r - slope / w + (y - x0 + slope / w) * math.exp(-w * h)
+            self._lp = [t, eta_r, y]
+        return self.shelf_level * eta_r + (1.0 - self.shelf_level) * y
+
     def state(self) -> dict:
         s = super().state()
         s.update(eta_reflected=self.eta_reflected, x_mean=self.x_mean, eta_r_mean=self.eta_r_mean,
-                 history=[list(h) for h in self._hist])
+                 history=[list(h) for h in self._hist], shelf=list(self._lp))
         return s
 
     def restore(self, state: dict) -> None:
@@ -194,6 +210,7 @@ class AbsorbingPiston(_PistonBase):
         self.x_mean = float(state.get("x_mean", 0.0))
         self.eta_r_mean = float(state.get("eta_r_mean", 0.0))
         self._hist = [(float(a), float(b)) for a, b in state.get("history", [])]
+        self._lp = [float(v) for v in state.get("shelf", [0.0, 0.0, 0.0])]
 
 
 @dataclass
@@ -317,6 +334,72 @@ class Gate:
 
     def restore(self, state: dict) -> None:
         pass
+
+
+def absorber_reflection(response, f, depth: float, gauge_offset: float, g: float = waves.G):
+    """Linear reflection coefficient of an absorbing piston whose correction is
+    U_R = sqrt(g/d) H(f) eta_R, eta_R read `gauge_offset` in front of the paddle.
+
+    A wave R comes at the paddle; the paddle sends back R + A, where A = (T/w) U_R is the
+    wave its correction makes (T = H/S of Biesel's piston).  The gauge reads the arriving wave
+    R e^{ikD} and the one leaving (R + A) e^{-ikD}.  With K = T sqrt(g/d) H / w the loop
+    gives (R + A) / R = (1 - K e^{ikD}) / (1 + K e^{-ikD}): the absorption is exact when
+    K = e^{-ikD}, i.e. the gain w / T(kd) (Schaffer & Klopman 2000) and the delay D / c."""
+    f = np.asarray(f, dtype=float)
+    k = np.asarray(waves.wavenumber(1.0 / f, depth, g))
+    om = 2.0 * np.pi * f
+    K = waves.biesel_piston(k * depth) * math.sqrt(g / depth) * np.asarray(response) / om
+    return np.abs(1.0 - K * np.exp(1j * k * gauge_offset)) / np.abs(1.0 + K * np.exp(-1j * k * gauge_offset))
+
+
+def shelf_response(f, level: float, pole: float, delay: float):
+    """H(f) of the dispersive absorber: (a + (1 - a) / (1 + i w / w_p)) e^{-i w delay}."""
+    om = 2.0 * np.pi * np.asarray(f, dtype=float)
+    return (level + (1.0 - level) / (1.0 + 1j * om / pole)) * np.exp(-1j * om * delay)
+
+
+@dataclass
+class DispersiveFit:
+    level: float          # a: the gain at high frequency relative to the long-wave one
+    pole: float           # rad/s
+    delay: float          # s
+    band: tuple           # Hz
+    kr_max: float         # largest linear reflection over the band
+    kr_long_wave: float   # the same with the long-wave gain and the delay D / sqrt(g d)
+
+
+def fit_dispersive_absorber(depth: float, gauge_offset: float, band, g: float = waves.G) -> DispersiveFit:
+    """A causal filter H(s) e^{-s tau}, H(s) = a + (1 - a) / (1 + s / w_p), that brings the
+    long-wave correction eta_R sqrt(g/d) to the exact one over the band.
+
+    The exact correction, w / T(kd) with the delay D / c(w) (:func:`absorber_reflection`), is
+    not causal as a filter of eta_R (its gain falls from 1 at kd -> 0 to about 0.83 at
+    kd = 1.5, with no phase to go with it), so, as Schaffer & Klopman (2000) fit theirs, the
+    filter is fitted in the band: the three parameters minimise the rms of the reflection
+    over 40 frequencies of the band (grid search, refined twice).  H(0) = 1 keeps the
+    long-wave behaviour for slow motions; at high frequency the gain tends to a < 1."""
+    f_lo, f_hi = float(band[0]), float(band[1])
+    f = np.linspace(f_lo, f_hi, 40)
+    c0 = math.sqrt(g * depth)
+    tau0 = gauge_offset / c0
+    # search ranges: the level, the pole (log) and the delay, refined around the best point
+    lv, lp, td = np.linspace(0.3, 1.0, 36), np.linspace(math.log(0.05 * f_lo), math.log(20 * f_hi), 50), \
+        np.linspace(0.0, 3.0 * tau0, 31)
+    best = None
+    for _ in range(3):
+        A, P, Tau, F = np.meshgrid(lv, np.exp(lp) * 2 * np.pi, td, f, indexing="ij")
+        kr = absorber_reflection(shelf_response(F, A, P, Tau), F, depth, gauge_offset, g)
+        rms = np.sqrt(np.mean(kr ** 2, axis=-1))
+        i, j, m = np.unravel_index(np.argmin(rms), rms.shape)
+        best = (lv[i], math.exp(lp[j]) * 2 * math.pi, td[m])
+        dl, dlp, dt = lv[1] - lv[0], lp[1] - lp[0], td[1] - td[0]
+        lv = np.clip(np.linspace(lv[i] - dl, lv[i] + dl, 21), 0.05, 1.0)
+        lp = np.linspace(lp[j] - dlp, lp[j] + dlp, 21)
+        td = np.clip(np.linspace(td[m] - dt, td[m] + dt, 21), 0.0, None)
+    level, pole, delay = (float(v) for v in best)
+    kr = absorber_reflection(shelf_response(f, level, pole, delay), f, depth, gauge_offset, g)
+    kr0 = absorber_reflection(np.exp(-2j * np.pi * f * tau0), f, depth, gauge_offset, g)
+    return DispersiveFit(level, pole, delay, (f_lo, f_hi), float(np.max(kr)), float(np.max(kr0)))
 
 
 def target_wave(case):

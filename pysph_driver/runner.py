@@ -42,6 +42,20 @@ class RunResult:
     out_dir: Path | None
 
 
+def _dispersive_absorber(case: Case, depth: float, offset: float) -> dict:
+    """The absorbing piston's filter settings for `paddle.absorber_gain = "dispersive"`."""
+    pa = case.paddle
+    if pa.absorber_gain != "dispersive":
+        return {}
+    f0 = 1.0 / (case.wave.tp if case.wave.type == "irregular" else case.wave.period)
+    band = pa.absorber_band or [0.5 * f0, 1.5 * f0]
+    fit = pad.fit_dispersive_absorber(depth, offset, band, case.physics.g)
+    log.info("dispersive absorber over %.3g-%.3g Hz: a = %.3f, pole %.3f Hz, delay %.4f s; linear reflection "
+             "at most %.2f %% (long-wave gain with the gauge delay: %.2f %%)", band[0], band[1], fit.level,
+             fit.pole / (2 * math.pi), fit.delay, 100 * fit.kr_max, 100 * fit.kr_long_wave)
+    return {"shelf_level": fit.level, "shelf_pole": fit.pole, "delay": fit.delay}
+
+
 def make_controllers(case: Case, particles, motion=None) -> dict:
     """Controllers of the moving boundary groups of a case, keyed by group name."""
     out: dict = {}
@@ -64,14 +78,15 @@ def make_controllers(case: Case, particles, motion=None) -> dict:
             if case.wave.stop_time is not None:
                 wave = pad.StoppedWave(wave, case.wave.stop_time, case.wave.ramp or case.wave.period)
             if pa.control == "absorbing":
+                shelf = _dispersive_absorber(case, depth, offset)
                 out["paddle"] = pad.AbsorbingPiston(
                     x_rest=pa.x, gauge_offset=offset, wave=wave,
                     depth=pa.absorption_depth or depth, g=case.physics.g,
                     drift_correction=pa.drift_correction,
                     drift_time_constant=pa.drift_time_constant,
                     highpass_time_constant=pa.absorber_highpass,
-                    delay=offset / math.sqrt(case.physics.g * (pa.absorption_depth or depth))
-                    if pa.absorber_delay else 0.0)
+                    **(shelf or {"delay": offset / math.sqrt(case.physics.g * (pa.absorption_depth or depth))
+                                 if pa.absorber_delay else 0.0}))
             else:
                 out["paddle"] = pad.PlainPiston(x_rest=pa.x, gauge_offset=offset, wave=wave)
     for gt in case.flume.gates:

@@ -69,6 +69,19 @@ def test_calibration_gains_refused(tmp_path, wave_type, gains, text):
     _check_refused(tmp_path, p, "wave.gains", text)
 
 
+@pytest.mark.parametrize("paddle, key, text", [
+    ('absorber_band = [0.4, 1.2]', "paddle.absorber_band", "dispersive"),
+    ('absorber_gain = "dispersive"\nabsorber_band = [1.2, 0.4]', "paddle.absorber_band", "f_low < f_high"),
+    ('absorber_gain = "dispersive"\nabsorber_delay = true', "paddle.absorber_delay", "its own delay"),
+    ('absorber_gain = "dispersive"\ncontrol = "none"', "paddle.absorber_gain", "absorbing")])
+def test_dispersive_absorber_options_refused(tmp_path, paddle, key, text):
+    src = (CASES / "breakwater.toml").read_text().replace('control = "absorbing"', "")
+    if "control" not in paddle:
+        paddle += '\ncontrol = "absorbing"'
+    p = _write(tmp_path, "absorber.toml", src.replace('type = "piston"', f'type = "piston"\n{paddle}'))
+    _check_refused(tmp_path, p, key, text)
+
+
 @pytest.mark.parametrize("height, period, warned", [(0.10, 1.3, True), (0.062, 1.6, False)])
 def test_second_order_warns_for_steep_waves(caplog, height, period, warned):
     # the two cases of docs/validation.md section 3, both at Ursell number 19: H/L = 0.053

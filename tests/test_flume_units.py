@@ -163,6 +163,92 @@ def test_absorber_delay_makes_long_wave_absorption_exact():
     assert _long_wave_absorption(True, gauge, d, f) < 0.01
 
 
+def _dispersive_absorption(ctl, f: float, gauge: float, d: float = 0.266, dt: float = 1e-3,
+                           t_end: float = 30.0) -> float:
+    """Outgoing / incoming amplitude at an absorbing piston in linear theory for one
+    frequency: the paddle sends back a_out = a_in + (T/w) B(U) (T = H/S of Biesel's piston,
+    the wave its velocity U makes at w), and the gauge reads a_in(t + D/c) + a_out(t - D/c)
+    with the wave's own celerity c = w/k.  B is a band-pass of gain 1 and phase 0 at w
+    (w_B'' + (w/Q) w_B' + w^2 w_B = U, B = (w/Q) w_B'): one frequency's generation does not
+    hold for the start-up's other frequencies, which a gain above 1 would otherwise ring up."""
+    om = 2 * math.pi * f
+    k = float(waves.wavenumber(1.0 / f, d))
+    c = om / k
+    lag = int(round(gauge / c / dt))
+    gain = float(waves.biesel_piston(k * d)) / om
+    q = 2.0
+    n = int(round(t_end / dt))
+    a_out = np.zeros(n + 1)
+    t, wb, pb = 0.0, 0.0, 0.0
+    for i in range(n):
+        ctl.kinematics(t, dt)
+        ctl.commit()
+        t = (i + 1) * dt
+        pb += dt * (ctl.u - om / q * pb - om * om * wb)        # semi-implicit Euler
+        wb += dt * pb
+        a_out[i + 1] = math.sin(om * t) + gain * om / q * pb
+        ctl.observe(t, math.sin(om * (t + gauge / c)) + (a_out[i + 1 - lag] if i + 1 >= lag else 0.0))
+    periods = int(0.5 * t_end * f)
+    i0 = n - int(round(periods / f / dt))
+    tt = dt * np.arange(i0, n + 1)
+    return float(abs(np.sum(a_out[i0:] * np.exp(-1j * om * tt)) * 2 / tt.size))
+
+
+def test_dispersive_absorber_follows_biesel():
+    """`paddle.absorber_gain = "dispersive"`: the long-wave gain sqrt(g/d) is w / T(kd) only as
+    kd -> 0 (too large by 10 % at the peak of the wall flume, 0.77 Hz, and 18 % at 1.06 Hz),
+    so even with the gauge delay it reflects.  The fitted filter brings the reflection over
+    the band 0.5-1.5 fp under 4 %, and the time-domain loop gives what the formula says."""
+    d, gauge, tp = 0.266, 0.05, 1.3
+    fit = pad.fit_dispersive_absorber(d, gauge, (0.5 / tp, 1.5 / tp))
+    assert fit.kr_long_wave == pytest.approx(0.10, abs=0.01) and fit.kr_max < 0.04
+    # the formula in the long-wave limit: tan(kD/2) without the delay, nothing with it
+    f_long, c0 = 0.02, math.sqrt(9.81 * d)
+    kD = 2 * math.pi * f_long / c0 * gauge
+    assert pad.absorber_reflection(1.0, f_long, d, gauge) == pytest.approx(math.tan(kD / 2), rel=0.01)
+    assert pad.absorber_reflection(np.exp(-2j * math.pi * f_long * gauge / c0), f_long, d, gauge) < 1e-4
+    for f in (0.77, 1.06):
+        long_wave = pad.AbsorbingPiston(x_rest=0.0, gauge_offset=gauge, wave=_Still(), depth=d, delay=gauge / c0)
+        shelf = pad.AbsorbingPiston(x_rest=0.0, gauge_offset=gauge, wave=_Still(), depth=d, delay=fit.delay,
+                                    shelf_level=fit.level, shelf_pole=fit.pole)
+        expect_lw = float(pad.absorber_reflection(np.exp(-2j * math.pi * f * gauge / c0), f, d, gauge))
+        expect = float(pad.absorber_reflection(pad.shelf_response(f, fit.level, fit.pole, fit.delay), f, d, gauge))
+        assert expect_lw > 0.05 and expect < 0.03
+        assert _dispersive_absorption(long_wave, f, gauge, d) == pytest.approx(expect_lw, abs=0.004)
+        assert _dispersive_absorption(shelf, f, gauge, d) == pytest.approx(expect, abs=0.004)
+
+
+def test_dispersive_absorber_filter_on_uneven_steps():
+    """The shelf H(s) = a + (1 - a) / (1 + s / w_p) integrated exactly over uneven steps:
+    amplitude and phase of a sine through it as the transfer function gives them, and the
+    filter's state goes into the checkpoint."""
+    a, pole, f = 0.6, 2 * math.pi * 1.2, 0.8
+    make = lambda: pad.AbsorbingPiston(x_rest=0.0, gauge_offset=0.05, wave=_Still(), depth=0.266,
+                                       shelf_level=a, shelf_pole=pole)
+    ctl, rng = make(), np.random.default_rng(3)
+    t, ts, out = 0.0, [], []
+    while t < 20.0:
+        t += float(rng.uniform(2e-4, 8e-3))
+        ctl.observe(t, -math.sin(2 * math.pi * f * t))          # eta_R = sin(w t)
+        if t > 10.0:
+            ts.append(t)
+            out.append(ctl.eta_reflected)
+        if len(ts) == 100:
+            other = make()
+            other.restore(ctl.state())
+    h = complex(pad.shelf_response(f, a, pole, 0.0))
+    want = abs(h) * np.sin(2 * math.pi * f * np.asarray(ts) + np.angle(h))
+    assert np.max(np.abs(np.asarray(out) - want)) < 2e-3
+    assert abs(h) == pytest.approx(0.896, abs=0.002)              # a real shelf: the filter does something
+    t_next = ts[-1] + 1e-3
+    ctl.observe(t_next, 0.3)
+    other_ts = ts[100:]
+    for tt in other_ts:
+        other.observe(tt, -math.sin(2 * math.pi * f * tt))
+    other.observe(t_next, 0.3)
+    assert other.eta_reflected == ctl.eta_reflected
+
+
 def test_absorber_delay_survives_a_restart():
     """The delayed eta_R needs the recent history of eta_R: it goes into the checkpoint."""
     make = lambda: pad.AbsorbingPiston(x_rest=0.0, gauge_offset=0.1, wave=_Still(), depth=0.266, delay=0.05)

@@ -14,21 +14,27 @@ def validate():
     return load_tool("validate")
 
 
-@pytest.mark.parametrize("delay", [False, True])
-def test_wall_flume_cases_load(validate, delay):
+@pytest.mark.parametrize("absorber", ["long_wave", "delay", "dispersive"])
+def test_wall_flume_cases_load(validate, absorber):
     from pysph_driver.case import case_from_text, validate_case
-    absorbing = case_from_text(validate._irregular_case(0.02, "absorbing", absorber_delay=delay), "absorbing")
-    plain = case_from_text(validate._irregular_case(0.02, "none", absorber_delay=delay), "none")
+    absorbing = case_from_text(validate._irregular_case(0.02, "absorbing", absorber=absorber), "absorbing")
+    plain = case_from_text(validate._irregular_case(0.02, "none", absorber=absorber), "none")
     validate_case(absorbing)
     validate_case(plain)
     assert absorbing.paddle.control == "absorbing" and plain.paddle.control == "none"
-    # the gauge delay is a setting of the absorber: the plain piston's run is the same either way
-    assert absorbing.paddle.absorber_delay is delay
-    assert plain.paddle.absorber_delay is False
-    assert validate._irr_name("none", 0.02, "repulsive", delay=delay) == "irregular_wall_none_dp0.02"
-    assert validate._irr_name("absorbing", 0.02, "repulsive", delay=delay).endswith(
-        "absorbing_delay_dp0.02" if delay else "absorbing_dp0.02")
+    # the variant is a setting of the absorber: the plain piston's run is the same either way
+    assert absorbing.paddle.absorber_delay is (absorber == "delay")
+    assert absorbing.paddle.absorber_gain == ("dispersive" if absorber == "dispersive" else "long_wave")
+    assert plain.paddle.absorber_delay is False and plain.paddle.absorber_gain == "long_wave"
+    assert validate._irr_name("none", 0.02, "repulsive", absorber=absorber) == "irregular_wall_none_dp0.02"
+    assert validate._irr_name("absorbing", 0.02, "repulsive", absorber=absorber).endswith(
+        {"long_wave": "absorbing_dp0.02", "delay": "absorbing_delay_dp0.02",
+         "dispersive": "absorbing_dispersive_dp0.02"}[absorber])
     assert absorbing.wave.stop_time == pytest.approx(validate.irregular_windows()["stop_time"])
+    # the records before the variants had names keep their keys
+    assert validate._irr_key({"dp": 0.01, "absorber_delay": True}) == "irregular_delay_dp0.01"
+    assert validate._irr_key({"dp": 0.01, "absorber": absorber}).startswith(
+        "irregular_" + validate.IRR_ABSORBERS[absorber][1])
 
 
 def test_wall_flume_windows(validate):

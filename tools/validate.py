@@ -278,6 +278,15 @@ IRR_WALLS = ("repulsive", "dynamic", "extrapolated")   # the walls the wall flum
 # primaries) outweigh the free waves in both directions.  Fixed before the dp = 0.01 m
 # gauge-delay run (docs/validation/notes.md, section 5).
 IRR_FIRST_ORDER = (0.5, 1.5)
+# The absorbing paddle's variants: run-name tag, record-key tag, case setting, label.
+IRR_ABSORBERS = {"long_wave": ("", "", "", ""),
+                 "delay": ("_delay", "delay_", "absorber_delay = true", "gauge delay"),
+                 "dispersive": ("_dispersive", "dispersive_", 'absorber_gain = "dispersive"', "dispersive gain")}
+
+
+def _absorber(r: dict) -> str:
+    """The absorber variant of a record (the records before stop 21 hold only absorber_delay)."""
+    return r.get("absorber") or ("delay" if r.get("absorber_delay") else "long_wave")
 
 
 def _group_velocity(f: float) -> float:
@@ -312,9 +321,9 @@ def _walls_tag(boundary: str) -> str:
     return "" if boundary == "repulsive" else f"{boundary}_"
 
 
-def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False, delay: bool = False) -> str:
-    """Run directory of the wall flume (the gauge delay changes only the absorbing paddle)."""
-    tag = "_delay" if delay and control == "absorbing" else ""
+def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False, absorber: str = "long_wave") -> str:
+    """Run directory of the wall flume (the absorber variant changes only the absorbing paddle)."""
+    tag = IRR_ABSORBERS[absorber][0] if control == "absorbing" else ""
     return f"irregular_wall_{_walls_tag(boundary)}{control}{tag}{'_calibrated' if calibrated else ''}_dp{dp:g}"
 
 
@@ -324,17 +333,18 @@ def _walls(r: dict) -> str:
 
 def _irr_key(r: dict) -> str:
     """results.json key and figure name of a wall-flume record."""
-    return f"irregular_{_walls_tag(_walls(r))}{'delay_' if r.get('absorber_delay') else ''}dp{r['dp']:g}"
+    return f"irregular_{_walls_tag(_walls(r))}{IRR_ABSORBERS[_absorber(r)][1]}dp{r['dp']:g}"
 
 
 def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive",
-                    absorber_delay: bool = False) -> str:
+                    absorber: str = "long_wave") -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
     docs/validation/damping.md, but the absorbing paddle fails over them: section 5's notes),
-    or as the same layers held at the fluid's pressure ("extrapolated").  absorber_delay: the
-    absorbing paddle reads its gauge D/sqrt(g d) earlier (`paddle.absorber_delay`)."""
+    or as the same layers held at the fluid's pressure ("extrapolated").  absorber: the
+    absorbing paddle's variant, "delay" (it reads its gauge D/sqrt(g d) earlier,
+    `paddle.absorber_delay`) or "dispersive" (`paddle.absorber_gain`)."""
     w = irregular_windows()
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
     calibration = "" if gains is None else "gains = [" + ", ".join(f"[{f:.5f}, {g:.4f}]" for f, g in gains) + "]"
@@ -363,7 +373,7 @@ snapshot_interval = 2.0
 [paddle]
 type = "piston"
 control = "{control}"
-{"absorber_delay = true" if absorber_delay and control == "absorbing" else ""}
+{IRR_ABSORBERS[absorber][2] if control == "absorbing" else ""}
 [wave]
 {calibration}
 type = "irregular"
@@ -403,7 +413,7 @@ def _separation(run_dir: Path, window):
 
 
 def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary: str = "repulsive",
-              absorber_delay: bool = False) -> dict:
+              absorber: str = "long_wave") -> dict:
     """Must show 1 of issue 9 in one flume: 8 m, flat, closed by a vertical wall.
 
     Generation: the spectrum of the incident wave (Mansard & Funke) over one repeat period
@@ -416,13 +426,13 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
     w = irregular_windows()
     out: dict = {"dp": dp, "hs": IRR_HS, "tp": IRR_TP, "gauges": list(IRR_SEP), "length": IRR_LENGTH,
                  "repeat_period": IRR_REPEAT, "design": "wall flume, repeat period, stop", "boundary": boundary,
-                 "absorber_delay": absorber_delay}
+                 "absorber": absorber, "absorber_delay": absorber == "delay"}
     runs = {}
     for control in controls:             # the absorbing run first: the generation is measured on it
-        run_dir = RUNS / _irr_name(control, dp, boundary, delay=absorber_delay)
+        run_dir = RUNS / _irr_name(control, dp, boundary, absorber=absorber)
         case = RUNS / f"{run_dir.name}.toml"
         case.parent.mkdir(parents=True, exist_ok=True)
-        case.write_text(_irregular_case(dp, control, boundary=boundary, absorber_delay=absorber_delay))
+        case.write_text(_irregular_case(dp, control, boundary=boundary, absorber=absorber))
         runs[control] = (run_dir, _run(case, run_dir, [], threads))
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
@@ -462,14 +472,14 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
     return out
 
 
-def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", absorber_delay: bool = False) -> dict:
+def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", absorber: str = "long_wave") -> dict:
     """The generation again with the flume's calibration (`pysph-driver calibrate`) made from
     the absorbing run at the same dp: the gains are each component's target over measured
     incident amplitude at the separation gauges."""
     from pysph_driver.analysis import calibration_gains, mansard_funke
     from pysph_driver import waves
     w = irregular_windows()
-    base = RUNS / _irr_name("absorbing", dp, boundary, delay=absorber_delay)
+    base = RUNS / _irr_name("absorbing", dp, boundary, absorber=absorber)
     if not _complete(base):
         raise SystemExit(f"calibration needs the complete run {base} (python tools/validate.py --only irregular)")
     gen_window = w["generation"]
@@ -477,9 +487,9 @@ def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", a
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
     gains = calibration_gains(E, x, 0.01, D, wave, gen_window[0])
-    run_dir = RUNS / _irr_name("absorbing", dp, boundary, calibrated=True, delay=absorber_delay)
+    run_dir = RUNS / _irr_name("absorbing", dp, boundary, calibrated=True, absorber=absorber)
     case = RUNS / f"{run_dir.name}.toml"
-    case.write_text(_irregular_case(dp, "absorbing", gains, boundary, absorber_delay))
+    case.write_text(_irregular_case(dp, "absorbing", gains, boundary, absorber))
     wall = _run(case, run_dir, [], threads)
     sep, tu, x, band, _ = _separation(run_dir, gen_window)
     target = np.vstack([wave.elevation(xx, tu) for xx in x])
@@ -498,7 +508,7 @@ def irregular_figure(r: dict) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     g, a = r["generation"], r["absorption"]
-    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r), delay=r.get("absorber_delay", False))
+    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r), absorber=_absorber(r))
                 for c in ("absorbing", "none") if c in a}
     fig, ax = plt.subplots(1 + len(run_dirs), 1, figsize=(8, 3.4 * (1 + len(run_dirs))))
     ax[0].plot(g["f_target"], g["S_target"], "k.-", lw=1, label="target signal")
@@ -524,7 +534,8 @@ def irregular_figure(r: dict) -> None:
         v = a[control]
         first = (f", {IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp: {100 * v['ratio_first_order']:.1f} %"
                  if "ratio_first_order" in v else "")
-        ax[1 + i].set_title(f"paddle {control}{' (gauge delay)' if r.get('absorber_delay') and control == 'absorbing' else ''}: "
+        label = IRR_ABSORBERS[_absorber(r)][3] if control == "absorbing" else ""
+        ax[1 + i].set_title(f"paddle {control}{f' ({label})' if label else ''}: "
                             f"eta at x = {x[j]:g} m; green: generation window, red: absorption window\n"
                             f"(leaving / arriving = {100 * v['ratio']:.1f} % over 0.5-3 fp{first})", fontsize=9)
         ax[1 + i].set_ylabel("eta (m)")
@@ -619,8 +630,9 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
     if irr is not None:
         results[_irr_key(irr)] = irr
     irr_runs = sorted((v for k, v in results.items()
-                       if k.startswith(tuple(f"irregular_{_walls_tag(b)}{d}dp" for b in IRR_WALLS for d in ("", "delay_")))),
-                      key=lambda r: (_walls(r) != "repulsive", r["dp"], bool(r.get("absorber_delay"))))
+                       if k.startswith(tuple(f"irregular_{_walls_tag(b)}{a[1]}dp" for b in IRR_WALLS
+                                             for a in IRR_ABSORBERS.values()))),
+                      key=lambda r: (_walls(r) != "repulsive", r["dp"], list(IRR_ABSORBERS).index(_absorber(r))))
     if irr_runs:
         results["irregular"] = irr_runs[0]
     if dens is not None:
@@ -783,7 +795,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
             g, a = c["generation"], c["absorption"]
             none = a.get("none")
             first = a["absorbing"].get("ratio_first_order")
-            walls = _walls(c) + (", gauge delay" if c.get("absorber_delay") else "")
+            walls = _walls(c) + (f", {IRR_ABSORBERS[_absorber(c)][3]}" if _absorber(c) != "long_wave" else "")
             lines.append(f"| {walls} | {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
                          f"{g['Tp_incident']:.3f} | {100 * g['Tp_error']:+.1f} % | {g['Hm0_reflected']:.4f} | "
                          f"{100 * a['absorbing']['ratio']:.1f} % | "
@@ -838,8 +850,10 @@ def main() -> int:
                     help="irregular: the paddles run in the wall flume (absorbing first; none is the control)")
     ap.add_argument("--irr-boundary", choices=IRR_WALLS, default="repulsive",
                     help="irregular: the walls of the wall flume (bed, paddle, end wall)")
-    ap.add_argument("--irr-absorber-delay", action="store_true",
-                    help="irregular: the absorbing paddle reads its gauge D/sqrt(g d) earlier (paddle.absorber_delay)")
+    ap.add_argument("--irr-absorber", choices=tuple(IRR_ABSORBERS), default="long_wave",
+                    help="irregular: the absorbing paddle's variant: delay (it reads its gauge D/sqrt(g d) earlier, "
+                         "paddle.absorber_delay) or dispersive (paddle.absorber_gain)")
+    ap.add_argument("--irr-absorber-delay", action="store_true", help="the same as --irr-absorber delay")
     ap.add_argument("--irr-calibrated", action="store_true",
                     help="irregular: the generation again with the flume's calibration from the run at --irr-dp")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
@@ -879,10 +893,11 @@ def main() -> int:
         controls = tuple(c.strip() for c in args.irr_controls.split(","))
         if controls[0] != "absorbing" or not set(controls) <= {"absorbing", "none"}:
             raise SystemExit("--irr-controls: absorbing first, then optionally none")
-        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary, args.irr_absorber_delay)
+        absorber = "delay" if args.irr_absorber_delay else args.irr_absorber
+        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary, absorber)
         if args.irr_calibrated:
             irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary,
-                                                                args.irr_absorber_delay)
+                                                                absorber)
         irregular_figure(irr)
     dens = None
     if args.only == "density":          # three runs: only on request
