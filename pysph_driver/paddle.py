@@ -387,9 +387,10 @@ def fit_dispersive_absorber(depth: float, gauge_offset: float, band, g: float = 
         np.linspace(0.0, 3.0 * tau0, 31)
     best = None
     for _ in range(3):
-        A, P, Tau, F = np.meshgrid(lv, np.exp(lp) * 2 * np.pi, td, f, indexing="ij")
-        kr = absorber_reflection(shelf_response(F, A, P, Tau), F, depth, gauge_offset, g)
-        rms = np.sqrt(np.mean(kr ** 2, axis=-1))
+        # (level, pole, delay, f): the wavenumbers only for the band's frequencies (last axis)
+        rms = np.stack([np.sqrt(np.mean(absorber_reflection(
+            shelf_response(f, a, np.exp(lp)[:, None, None] * 2 * np.pi, td[None, :, None]),
+            f, depth, gauge_offset, g) ** 2, axis=-1)) for a in lv])
         i, j, m = np.unravel_index(np.argmin(rms), rms.shape)
         best = (lv[i], math.exp(lp[j]) * 2 * math.pi, td[m])
         dl, dlp, dt = lv[1] - lv[0], lp[1] - lp[0], td[1] - td[0]
