@@ -8,10 +8,10 @@
 !> Continuity:                 drho_i/dt = sum_j m_j v_ij . grad_i W_ij  (+ delta-SPH diffusion)
 !> Pairs between two boundary particles are never formed (SPHysics).
 module sph_forces
-  use, intrinsic :: iso_c_binding, only: c_int, c_double
-  use sph_kinds, only: dp, pi
+  use, intrinsic :: iso_c_binding, only: c_int, c_double, c_float
+  use sph_kinds, only: dp, sp
   use sph_state
-  use sph_kernels, only: kernel_tables
+  use sph_kernels, only: kernel_tables, kernel_tables_sp
   use sph_boundaries, only: repulsive_acceleration, wall_viscosity_acceleration
   use sph_eos, only: tait_density
   use sph_viscosity, only: sps_update_stress
@@ -51,6 +51,14 @@ module sph_forces
       real(c_double), intent(in) :: rec(*)
       real(c_double), intent(out) :: x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
     end subroutine sph_gather_records
+    !> rec_sp(:, idx(k)) -> (x, z, u, w, rho, p, m, c)(k) in single precision (sph_gather.c)
+    subroutine sph_gather_records_sp(n, idx, rec, x, z, u, w, rho, p, m, c) bind(C, name='sph_gather_records_sp')
+      import :: c_int, c_float
+      integer(c_int), value :: n
+      integer(c_int), intent(in) :: idx(*)
+      real(c_float), intent(in) :: rec(*)
+      real(c_float), intent(out) :: x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
+    end subroutine sph_gather_records_sp
     !> rec(1:3, idx(k)) -> (a, b, c)(k), rec of 4 fields (sph_gather.c)
     subroutine sph_gather_records3(n, idx, rec, a, b, c) bind(C, name='sph_gather_records3')
       import :: c_int, c_double
@@ -61,6 +69,11 @@ module sph_forces
     end subroutine sph_gather_records3
   end interface
   real(dp), allocatable :: rec(:, :), rec_sps(:, :)
+  ! physics.precision = "mixed": the same records in single precision (32 bytes), the
+  ! positions relative to the domain's lower corner (cfg%xmin, cfg%zmin), so that the
+  ! rounding of x_i - x_j is that of the position within the domain (case.py bounds the
+  ! domain's length to 2^13 particle spacings: the rounding stays under 1e-3 dp)
+  real(c_float), allocatable :: rec_sp(:, :)
 
 contains
 
@@ -69,15 +82,15 @@ contains
     integer, intent(in) :: n
     if (allocated(rec)) then
       if (size(rec, 2) == n) return
-      deallocate(rec, rec_sps)
+      deallocate(rec, rec_sps, rec_sp)
     end if
-    allocate(rec(NREC, n), rec_sps(4, n))
+    allocate(rec(NREC, n), rec_sps(4, n), rec_sp(NREC, n))
   end subroutine forces_setup
 
   !> Bytes allocated by the work arrays of the pair loop.
   real(dp) function forces_memory() result(bytes)
     bytes = 0.0_dp
-    if (allocated(rec)) bytes = 8.0_dp * (size(rec) + size(rec_sps))
+    if (allocated(rec)) bytes = 8.0_dp * (size(rec) + size(rec_sps)) + 4.0_dp * size(rec_sp)
   end function forces_memory
 
   !> Evaluate all rates at the current positions. status /= 0 if some particle has more
@@ -87,7 +100,7 @@ contains
     character(len=*), intent(out) :: message
     real(dp) :: amax2, cmax, sigma
     integer :: i, worst
-    logical :: sps
+    logical :: sps, mixed
     status = 0
     message = ''
     amax2 = 0.0_dp
@@ -96,11 +109,19 @@ contains
     worst = 0
     call forces_setup(ps%n)
     sps = (cfg%viscosity == VISC_LAMINAR_SPS)
+    ! the single-precision pair loop covers what case.py allows it for: artificial viscosity,
+    ! dynamic boundaries, no density diffusion
+    mixed = (cfg%pair_precision == PRECISION_MIXED) .and. (cfg%viscosity == VISC_ARTIFICIAL) .and. &
+            (cfg%boundary == BC_DYNAMIC) .and. (cfg%diffusion /= DIFFUSION_MOLTENI)
     !$omp parallel
     !$omp do schedule(static)
     do i = 1, ps%n
       rec(1, i) = ps%x(i); rec(2, i) = ps%z(i); rec(3, i) = ps%u(i); rec(4, i) = ps%w(i)
       rec(5, i) = ps%rho(i); rec(6, i) = ps%p(i); rec(7, i) = ps%mass(i); rec(8, i) = ps%cs(i)
+      if (mixed) then
+        rec_sp(1, i) = real(ps%x(i) - cfg%xmin, sp); rec_sp(2, i) = real(ps%z(i) - cfg%zmin, sp)
+        rec_sp(3:8, i) = real(rec(3:8, i), sp)
+      end if
       if (sps) then
         rec_sps(1, i) = ps%txx(i) / ps%rho(i)
         rec_sps(2, i) = ps%txz(i) / ps%rho(i)
@@ -111,7 +132,11 @@ contains
     !$omp end do
     !$omp do schedule(dynamic, 128) reduction(max: amax2, cmax, sigma, worst)
     do i = 1, ps%n
-      call particle_rates(i, amax2, cmax, sigma, worst)
+      if (mixed) then
+        call particle_rates_mixed(i, amax2, cmax, sigma, worst)
+      else
+        call particle_rates(i, amax2, cmax, sigma, worst)
+      end if
     end do
     !$omp end do
     !$omp end parallel
@@ -485,5 +510,114 @@ contains
       ps%wx(i) = wi
     end if
   end subroutine particle_rates
+
+  !> particle_rates with the pair terms in single precision (physics.precision = "mixed";
+  !> artificial viscosity, dynamic boundaries, no density diffusion): the same formulas as the
+  !> artificial-viscosity loop of particle_rates, with 8-wide instead of 4-wide vectors and
+  !> 32-byte partner records.  Distances are differences of positions within the domain;
+  !> the sums over the partners are single precision (about 50 terms each), the results are
+  !> stored in the double-precision state, where the time integration stays.
+  subroutine particle_rates_mixed(i, amax2, cmax, sigma, worst)
+    integer, intent(in) :: i
+    real(dp), intent(inout) :: amax2, cmax, sigma
+    integer, intent(inout) :: worst
+    real(sp) :: r2s(LB), fs(LB), ws(LB), rxs(LB), rzs(LB), us(LB), wsv(LB), rhos(LB), ps_(LB)
+    real(sp) :: ms(LB), css(LB)
+    integer :: ns, nl0, ntot, k, ki
+    real(sp) :: xi, zi, ui, wi, rhoi, pi_, ci, h, eta2, four_h2, irhoi2, r2
+    real(sp) :: rx, rz, dvx, dvz, vr, mj, fk, pfac, mu, pij, c_av
+    real(sp) :: ax, az, drho, sig, uxs, wxs, rhobar, pj2, rsum, dinv, d2, rj2, dall
+    real(dp) :: axd, azd
+    logical :: fluid_i
+
+    ki = ps%kind(i)
+    if (ki == INACTIVE) then
+      ps%ax(i) = 0.0_dp; ps%az(i) = 0.0_dp; ps%drho(i) = 0.0_dp
+      ps%ux(i) = 0.0_dp; ps%wx(i) = 0.0_dp; ps%fx(i) = 0.0_dp; ps%fz(i) = 0.0_dp
+      return
+    end if
+    fluid_i = (ki == FLUID)
+    h = real(cfg%h, sp)
+    eta2 = 0.01_sp * h * h
+    four_h2 = 4.0_sp * h * h
+    xi = rec_sp(1, i); zi = rec_sp(2, i)
+    ui = rec_sp(3, i); wi = rec_sp(4, i); rhoi = rec_sp(5, i); pi_ = rec_sp(6, i); ci = rec_sp(8, i)
+    irhoi2 = 1.0_sp / (rhoi * rhoi)
+    nl0 = nl_start(i)
+    ntot = nl_start(i + 1) - nl0
+    ns = nl_nsph(i)
+    if (ntot >= MAX_LIST - 1) worst = max(worst, i)     ! the list was cut: clumping
+
+    call sph_gather_records_sp(ns, nl(nl0 + 1:nl0 + ns), rec_sp, rxs, rzs, us, wsv, rhos, ps_, ms, css)
+    !$omp simd private(r2)
+    do k = 1, ns
+      rxs(k) = xi - rxs(k)
+      rzs(k) = zi - rzs(k)
+      r2 = rxs(k) * rxs(k) + rzs(k) * rzs(k)
+      r2s(k) = r2
+      ms(k) = merge(ms(k), 0.0_sp, (r2 < four_h2) .and. (r2 > 0.0_sp))
+    end do
+    call kernel_tables_sp(cfg%kernel, h, ns, r2s, fs, ws)
+    if (ns > MAX_NEIGHBOURS) then
+      if (count(ms(1:ns) > 0.0_sp) > MAX_NEIGHBOURS) worst = max(worst, i)
+    end if
+
+    ! momentum, continuity, Monaghan's artificial viscosity and XSPH as in particle_rates
+    ax = 0.0_sp; az = 0.0_sp; drho = 0.0_sp; sig = 0.0_sp; uxs = 0.0_sp; wxs = 0.0_sp
+    c_av = real(-cfg%alpha * cfg%h, sp)
+    !$omp simd private(rx, rz, mj, fk, dvx, dvz, vr, pj2, pfac, mu, pij, rsum, dinv, &
+    !$omp&             d2, rj2, dall, rhobar) reduction(+: ax, az, drho, uxs, wxs) reduction(max: sig)
+    do k = 1, ns
+      rx = rxs(k)
+      rz = rzs(k)
+      mj = ms(k)
+      fk = fs(k)
+      dvx = ui - us(k)
+      dvz = wi - wsv(k)
+      vr = dvx * rx + dvz * rz
+      rsum = rhoi + rhos(k)
+      d2 = r2s(k) + eta2
+      rj2 = rhos(k) * rhos(k)
+      dall = 1.0_sp / (rj2 * d2 * rsum)
+      dinv = dall * rj2                       ! 1/((r^2 + eta^2)(rho_i + rho_j))
+      rhobar = 2.0_sp * dinv * d2             ! 1/rhobar
+      mu = vr * rsum * dinv
+      sig = max(sig, merge(mu, 0.0_sp, mj > 0.0_sp))
+      pj2 = dall * d2 * rsum                  ! 1/rho_j^2
+      pfac = pi_ * irhoi2 + ps_(k) * pj2
+      pij = c_av * (ci + css(k)) * min(vr, 0.0_sp) * dinv
+      ax = ax - mj * fk * (pfac + pij) * rx
+      az = az - mj * fk * (pfac + pij) * rz
+      drho = drho + mj * vr * fk
+      uxs = uxs - mj * dvx * ws(k) * rhobar
+      wxs = wxs - mj * dvz * ws(k) * rhobar
+    end do
+
+    sigma = max(sigma, real(sig, dp))
+    axd = real(ax, dp)
+    azd = real(az, dp)
+    ps%drho(i) = real(drho, dp)
+    if (fluid_i) then
+      azd = azd - cfg%g
+      ps%ax(i) = axd
+      ps%az(i) = azd
+      ps%ux(i) = ps%u(i) + cfg%eps_xsph * real(uxs, dp)
+      ps%wx(i) = ps%w(i) + cfg%eps_xsph * real(wxs, dp)
+      ps%fx(i) = 0.0_dp
+      ps%fz(i) = 0.0_dp
+      amax2 = max(amax2, axd * axd + azd * azd)
+      cmax = max(cmax, ps%cs(i))
+    else
+      ! dynamic boundary particle: its motion is prescribed; keep the force the fluid exerts
+      ps%fx(i) = ps%mass(i) * axd
+      ps%fz(i) = ps%mass(i) * azd
+      if (ki == FIXED_BOUNDARY) then
+        ps%ax(i) = 0.0_dp
+        ps%az(i) = 0.0_dp
+      end if
+      ps%ux(i) = ps%u(i)
+      ps%wx(i) = ps%w(i)
+    end if
+  end subroutine particle_rates_mixed
 
 end module sph_forces

@@ -54,3 +54,38 @@ void sph_gather_records3(int n, const int *idx, const double *rec, double *a, do
     double *const out[3] = {a, b, c};
     gather(n, idx, rec, 4, out, 3);
 }
+
+/* physics.precision = "mixed": single-precision records of 8 floats (32 bytes; x, z relative
+   to the domain's corner, u, w, rho, p, m, c) into 8 float buffers; with AVX2 eight records
+   are loaded as 8-wide vectors and transposed in registers (unpack, shuffle, 128-bit
+   permute). */
+void sph_gather_records_sp(int n, const int *idx, const float *rec, float *x, float *z, float *u,
+                           float *w, float *rho, float *p, float *m, float *c)
+{
+    float *const out[8] = {x, z, u, w, rho, p, m, c};
+    int k = 0;
+#ifdef __AVX2__
+    for (; k + 8 <= n; k += 8) {
+        __m256 a[8], t[8], s[8];
+        for (int q = 0; q < 8; q++) a[q] = _mm256_loadu_ps(rec + 8 * (size_t)(idx[k + q] - 1));
+        for (int q = 0; q < 4; q++) {
+            t[2 * q] = _mm256_unpacklo_ps(a[2 * q], a[2 * q + 1]);
+            t[2 * q + 1] = _mm256_unpackhi_ps(a[2 * q], a[2 * q + 1]);
+        }
+        for (int q = 0; q < 2; q++) {
+            s[4 * q + 0] = _mm256_shuffle_ps(t[4 * q], t[4 * q + 2], _MM_SHUFFLE(1, 0, 1, 0));
+            s[4 * q + 1] = _mm256_shuffle_ps(t[4 * q], t[4 * q + 2], _MM_SHUFFLE(3, 2, 3, 2));
+            s[4 * q + 2] = _mm256_shuffle_ps(t[4 * q + 1], t[4 * q + 3], _MM_SHUFFLE(1, 0, 1, 0));
+            s[4 * q + 3] = _mm256_shuffle_ps(t[4 * q + 1], t[4 * q + 3], _MM_SHUFFLE(3, 2, 3, 2));
+        }
+        for (int q = 0; q < 4; q++) {
+            _mm256_storeu_ps(out[q] + k, _mm256_permute2f128_ps(s[q], s[q + 4], 0x20));
+            _mm256_storeu_ps(out[q + 4] + k, _mm256_permute2f128_ps(s[q], s[q + 4], 0x31));
+        }
+    }
+#endif
+    for (; k < n; k++) {
+        const float *r = rec + 8 * (size_t)(idx[k] - 1);
+        for (int f = 0; f < 8; f++) out[f][k] = r[f];
+    }
+}

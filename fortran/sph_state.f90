@@ -14,6 +14,7 @@ module sph_state
   public :: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
   public :: SCHEME_PREDICTOR_CORRECTOR, SCHEME_VERLET, SCHEME_SYMPLECTIC
   public :: DIFFUSION_NONE, DIFFUSION_MOLTENI
+  public :: PRECISION_DOUBLE, PRECISION_MIXED
   public :: MAX_ZONES, MAX_GROUPS
 
   integer, parameter :: FLUID = 0, FIXED_BOUNDARY = 1, MOVING_BOUNDARY = 2, INACTIVE = -1
@@ -24,6 +25,9 @@ module sph_state
   integer, parameter :: FILTER_NONE = 0, FILTER_SHEPARD = 1, FILTER_MLS = 2
   integer, parameter :: SCHEME_PREDICTOR_CORRECTOR = 1, SCHEME_VERLET = 2, SCHEME_SYMPLECTIC = 3
   integer, parameter :: DIFFUSION_NONE = 0, DIFFUSION_MOLTENI = 1
+  ! PRECISION_MIXED: the pair loop (partner data, kernel, pair terms and their sums) in single
+  ! precision, the state and the time integration in double (physics.precision)
+  integer, parameter :: PRECISION_DOUBLE = 0, PRECISION_MIXED = 1
   integer, parameter :: MAX_ZONES = 16, MAX_GROUPS = 32
 
   type :: particle_set
@@ -67,6 +71,7 @@ module sph_state
      integer :: n_filter_zones = 0          !< 0 = filter everywhere
      real(dp) :: filter_zones(4, MAX_ZONES) = 0.0_dp  !< xmin, xmax, zmin, zmax of each zone
      integer :: diffusion = DIFFUSION_NONE
+     integer :: pair_precision = PRECISION_DOUBLE  !< physics.precision
      real(dp) :: delta = 0.1_dp             !< delta-SPH coefficient (Molteni & Colagrossi 2009)
      integer :: verlet_every = 40           !< Verlet: steps between first-order corrections
      integer :: dbc_every = 1               !< dynamic BC: wall density updated every N steps (SPHysics)

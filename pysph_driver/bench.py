@@ -116,7 +116,7 @@ def _worker(spec: dict) -> dict:
     from . import flumecore  # noqa: F401  (load the extension before the baseline)
     rss0 = _rss_now()
     _reset_peak()
-    case = load_case(spec["case_file"], [f"particles.dp={spec['dp']!r}"])
+    case = load_case(spec["case_file"], [f"particles.dp={spec['dp']!r}", *spec.get("set", [])])
     run = Run(case, threads=spec["threads"])
     n = run.particles.n
     for _ in range(WARMUP_STEPS):
@@ -141,13 +141,13 @@ def _worker(spec: dict) -> dict:
             "python_share": statistics.median(shares),
             "rss_bytes_per_particle": (rss1 - rss0) / n,
             "fortran_bytes_per_particle": fortran / n,
-            "sorts": e.statistics().sorts, "dt": run.dt}
+            "sorts": e.statistics().sorts, "dt": run.dt, "set": spec.get("set", [])}
 
 
-def measure(name: str, dp: float, threads: int, steps: int) -> dict:
-    """Run one measurement in a fresh process."""
+def measure(name: str, dp: float, threads: int, steps: int, overrides: list | None = None) -> dict:
+    """Run one measurement in a fresh process (overrides: case keys, "key=value")."""
     spec = {"name": name, "case_file": str(case_path(name)), "dp": dp, "threads": threads,
-            "steps": steps}
+            "steps": steps, "set": list(overrides or [])}
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS="1",
                OMP_PROC_BIND=os.environ.get("OMP_PROC_BIND", "false"))
     code = ("import json, sys; from pysph_driver.bench import _worker; "
@@ -176,14 +176,20 @@ def main(args) -> int:
     cases = [args.case] if getattr(args, "case", None) else list(CASES)
     sizes = list(args.particles or DEFAULT_PARTICLES)
     threads = list(args.threads or DEFAULT_THREADS)
+    overrides = list(getattr(args, "set", None) or [])
     results = []
+    if overrides:
+        from .case import load_case
+        for name in cases:                 # bad keys or values: the CLI's one-line error, before any run
+            load_case(case_path(name), overrides)
+        print("case settings: " + ", ".join(overrides), flush=True)
     print(HEADER, flush=True)
     for name in cases:
         for n in sizes:
             dp = spacing_for(name, n)
             steps = args.steps or default_steps(n)
             for t in threads:
-                r = measure(name, dp, t, steps)
+                r = measure(name, dp, t, steps, overrides)
                 results.append(r)
                 print(format_row(r), flush=True)
     if getattr(args, "json", None):

@@ -92,6 +92,7 @@ class Engine:
         for k, zone in enumerate(ph.filter_zones, start=1):
             self._check(self._api.api_set_zone(k, *map(float, zone)), "filter zone")
         cfg.diffusion = 1 if ph.density_diffusion == "molteni" else 0
+        cfg.pair_precision = 1 if ph.precision == "mixed" else 0
         cfg.delta = ph.delta
         cfg.verlet_every = tm.verlet_every
         cfg.dbc_every = ph.dbc_every

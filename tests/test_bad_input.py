@@ -69,6 +69,18 @@ def test_calibration_gains_refused(tmp_path, wave_type, gains, text):
     _check_refused(tmp_path, p, "wave.gains", text)
 
 
+@pytest.mark.parametrize("physics, text", [
+    ('precision = "mixed"', '"artificial"'),                      # the breakwater: laminar + SPS
+    ('precision = "mixed"\nviscosity = "artificial"', '"dynamic"'),
+    ('precision = "single"', "unknown option")])
+def test_mixed_precision_refused(tmp_path, physics, text):
+    src = (CASES / "breakwater.toml").read_text()
+    assert 'viscosity = "laminar_sps"' in src
+    src = src.replace('viscosity = "laminar_sps"\n', "")
+    p = _write(tmp_path, "precision.toml", src.replace("[physics]\n", f"[physics]\n{physics}\n"))
+    _check_refused(tmp_path, p, "physics.precision", text)
+
+
 @pytest.mark.parametrize("paddle, key, text", [
     ('absorber_band = [0.4, 1.2]', "paddle.absorber_band", "dispersive"),
     ('absorber_gain = "dispersive"\nabsorber_band = [1.2, 0.4]', "paddle.absorber_band", "f_low < f_high"),

@@ -57,6 +57,32 @@ def test_dam_break_front_and_column_against_sphysics(case1_run):
             assert abs(ours - ref) / ref < 0.05, (t_want, ours, ref)
 
 
+def test_mixed_precision_dam_break_against_sphysics_and_double(case1_run, tmp_path):
+    """physics.precision = "mixed" (single-precision pair loop): the same 5 % criteria
+    against SPHysics v2.2, and the surge front and column within 1 % of the double-precision
+    run at each time."""
+    out = tmp_path / "mixed"
+    res = run_cli("run", str(DECKS / "Case1" / "Case1.txt"), "--out", str(out), "--tmax", "1.0",
+                  "--set", "physics.precision=mixed", "--quiet", timeout=1200)
+    assert res.returncode == 0, res.stderr
+    t_ref, front_ref, col_ref = _reference()
+    with RunFile(case1_run) as rd, RunFile(out) as rm:
+        assert rm.case().physics.precision == "mixed"
+        times = rm.snapshot_times()
+        for t_want, which in ((0.2, 0), (0.4, 0), (0.6, 0), (0.5, 1), (1.0, 1)):
+            k = int(np.argmin(np.abs(t_ref - t_want)))
+            vals = []
+            for rf in (rm, rd):
+                snap = rf.snapshot(int(np.argmin(np.abs(rf.snapshot_times() - t_ref[k]))))
+                f = snap["kind"] == 0
+                x, z = snap["x"][f], snap["z"][f]
+                vals.append(x.max() if which == 0 else z[x < 0.1].max())
+            ref = (front_ref if which == 0 else col_ref)[k]
+            assert abs(vals[0] - ref) / ref < 0.05, (t_want, vals[0], ref)
+            assert abs(vals[0] - vals[1]) / vals[1] < 0.01, (t_want, vals)
+        assert times.size > 5
+
+
 def test_compare_command_against_sphysics_output(case1_run):
     """`pysph-driver compare`: front and left-wall height within 5 % at every reference
     time up to 1.0 s (PART_0025 and PART_0050: t = 0.50, 1.00 s)."""

@@ -21,7 +21,7 @@ import numpy as np
 from pysph_driver.case import load_case
 from pysph_driver.runner import Run
 case_file, dp, steps, threads, out = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
-case = load_case(case_file, [f"particles.dp={dp}"])
+case = load_case(case_file, [f"particles.dp={dp}", *json.loads(sys.argv[6])])
 run = Run(case, threads=threads)
 for _ in range(steps):
     run.step()
@@ -31,24 +31,25 @@ np.savez(out, threads=e.threads(), sorts=e.statistics().sorts, time=e.time, **sn
 """
 
 
-def _run(tmp_path: Path, case: str, dp: float, steps: int, threads: int) -> dict:
+def _run(tmp_path: Path, case: str, dp: float, steps: int, threads: int, overrides=()) -> dict:
     pytest.importorskip("pysph_driver.flumecore")
     out = tmp_path / f"{Path(case).stem}_{threads}.npz"
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS="1")
     proc = subprocess.run([sys.executable, "-c", SCRIPT, str(ROOT / "cases" / case), repr(dp),
-                           str(steps), str(threads), str(out)],
+                           str(steps), str(threads), str(out), json.dumps(list(overrides))],
                           env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     return dict(np.load(out))
 
 
-@pytest.mark.parametrize("case, dp, steps", [
-    ("dam_break.toml", 0.03, 50),        # Wendland, artificial viscosity, dynamic BC, MLS, XSPH
-    ("breakwater.toml", 0.02, 50),       # quadratic, laminar + SPS, repulsive BC, paddle, Shepard
+@pytest.mark.parametrize("case, dp, steps, overrides", [
+    ("dam_break.toml", 0.03, 50, ()),    # Wendland, artificial viscosity, dynamic BC, MLS, XSPH
+    ("dam_break.toml", 0.03, 50, ("physics.precision=mixed",)),   # the single-precision pair loop
+    ("breakwater.toml", 0.02, 50, ()),   # quadratic, laminar + SPS, repulsive BC, paddle, Shepard
 ])
-def test_one_and_two_threads_bitwise_identical(tmp_path, case, dp, steps):
-    a = _run(tmp_path, case, dp, steps, 1)
-    b = _run(tmp_path, case, dp, steps, 2)
+def test_one_and_two_threads_bitwise_identical(tmp_path, case, dp, steps, overrides):
+    a = _run(tmp_path, case, dp, steps, 1, overrides)
+    b = _run(tmp_path, case, dp, steps, 2, overrides)
     assert int(a["threads"]) == 1 and int(b["threads"]) == 2
     assert a["sorts"] == b["sorts"] and a["time"] == b["time"]
     for f in ("x", "z", "u", "w", "rho", "p", "kind"):
