@@ -278,6 +278,12 @@ IRR_WALLS = ("repulsive", "dynamic", "extrapolated")   # the walls the wall flum
 # primaries) outweigh the free waves in both directions.  Fixed before the dp = 0.01 m
 # gauge-delay run (docs/validation/notes.md, section 5).
 IRR_FIRST_ORDER = (0.5, 1.5)
+# A gauge array for the absorption measure (stop 22, `--irr-array`): every 0.025 m over the
+# span of the three separation gauges, which keeps the windows of irregular_windows(), and
+# 0.79 m.  The least-squares separation over 20 gauges instead of 3 lowers the floor its
+# residual puts on each direction (0.55-0.64 mm with three gauges, 8-9 % of the arriving
+# wave: tools/irregular_floor.py); the gauges do not change the run.
+IRR_ARRAY = tuple(sorted({round(0.6 + 0.025 * i, 3) for i in range(19)} | {0.79}))
 # The absorbing paddle's variants: run-name tag, record-key tag, case setting, label.
 IRR_ABSORBERS = {"long_wave": ("", "", "", ""),
                  "delay": ("_delay", "delay_", "absorber_delay = true", "gauge delay"),
@@ -321,10 +327,12 @@ def _walls_tag(boundary: str) -> str:
     return "" if boundary == "repulsive" else f"{boundary}_"
 
 
-def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False, absorber: str = "long_wave") -> str:
+def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False, absorber: str = "long_wave",
+              array: bool = False) -> str:
     """Run directory of the wall flume (the absorber variant changes only the absorbing paddle)."""
     tag = IRR_ABSORBERS[absorber][0] if control == "absorbing" else ""
-    return f"irregular_wall_{_walls_tag(boundary)}{control}{tag}{'_calibrated' if calibrated else ''}_dp{dp:g}"
+    return (f"irregular_wall_{_walls_tag(boundary)}{control}{tag}{'_calibrated' if calibrated else ''}"
+            f"{'_array' if array else ''}_dp{dp:g}")
 
 
 def _walls(r: dict) -> str:
@@ -333,19 +341,22 @@ def _walls(r: dict) -> str:
 
 def _irr_key(r: dict) -> str:
     """results.json key and figure name of a wall-flume record."""
-    return f"irregular_{_walls_tag(_walls(r))}{IRR_ABSORBERS[_absorber(r)][1]}dp{r['dp']:g}"
+    return (f"irregular_{_walls_tag(_walls(r))}{IRR_ABSORBERS[_absorber(r)][1]}{'array_' if r.get('array') else ''}"
+            f"dp{r['dp']:g}")
 
 
 def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive",
-                    absorber: str = "long_wave") -> str:
+                    absorber: str = "long_wave", array: bool = False) -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
     docs/validation/damping.md, but the absorbing paddle fails over them: section 5's notes),
     or as the same layers held at the fluid's pressure ("extrapolated").  absorber: the
     absorbing paddle's variant, "delay" (it reads its gauge D/sqrt(g d) earlier,
-    `paddle.absorber_delay`) or "dispersive" (`paddle.absorber_gain`)."""
+    `paddle.absorber_delay`) or "dispersive" (`paddle.absorber_gain`).  array: the gauges of
+    IRR_ARRAY as well."""
     w = irregular_windows()
+    gauges = list(IRR_ALONG) + ([x for x in IRR_ARRAY if x not in IRR_SEP] if array else [])
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
     calibration = "" if gains is None else "gains = [" + ", ".join(f"[{f:.5f}, {g:.4f}]" for f, g in gains) + "]"
     return f"""
@@ -387,20 +398,22 @@ ramp = {IRR_RAMP}
 stop_time = {w["stop_time"]}
 [probes]
 separation_gauges = {list(IRR_SEP)}
-gauges = {list(IRR_ALONG)}
+gauges = {gauges}
 [checks]
 on_escape = "drop"
 """
 
 
-def _separation(run_dir: Path, window):
+def _separation(run_dir: Path, window, gauges=IRR_SEP):
     """Mansard & Funke on the separation gauges over the window (uniform resampling); also
     returns the window's times, the gauges, the band and the resampled records."""
     from pysph_driver.analysis import mansard_funke
     from pysph_driver.output import RunFile
     with RunFile(run_dir) as rf:
         t, x, eta = rf.gauges()
-    keep = [i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in IRR_SEP)]
+    keep = sorted((i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in gauges)), key=lambda i: x[i])
+    if len(keep) != len(gauges):
+        raise RuntimeError(f"{run_dir.name}: the run has {len(keep)} of the {len(gauges)} gauges asked for")
     x, eta = np.asarray(x)[keep], [eta[i] for i in keep]
     dt = 0.01
     n = int(round((window[1] - window[0]) / dt))
@@ -413,7 +426,7 @@ def _separation(run_dir: Path, window):
 
 
 def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary: str = "repulsive",
-              absorber: str = "long_wave") -> dict:
+              absorber: str = "long_wave", array: bool = False) -> dict:
     """Must show 1 of issue 9 in one flume: 8 m, flat, closed by a vertical wall.
 
     Generation: the spectrum of the incident wave (Mansard & Funke) over one repeat period
@@ -426,13 +439,13 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
     w = irregular_windows()
     out: dict = {"dp": dp, "hs": IRR_HS, "tp": IRR_TP, "gauges": list(IRR_SEP), "length": IRR_LENGTH,
                  "repeat_period": IRR_REPEAT, "design": "wall flume, repeat period, stop", "boundary": boundary,
-                 "absorber": absorber, "absorber_delay": absorber == "delay"}
+                 "absorber": absorber, "absorber_delay": absorber == "delay", "array": array}
     runs = {}
     for control in controls:             # the absorbing run first: the generation is measured on it
-        run_dir = RUNS / _irr_name(control, dp, boundary, absorber=absorber)
+        run_dir = RUNS / _irr_name(control, dp, boundary, absorber=absorber, array=array)
         case = RUNS / f"{run_dir.name}.toml"
         case.parent.mkdir(parents=True, exist_ok=True)
-        case.write_text(_irregular_case(dp, control, boundary=boundary, absorber=absorber))
+        case.write_text(_irregular_case(dp, control, boundary=boundary, absorber=absorber, array=array))
         runs[control] = (run_dir, _run(case, run_dir, [], threads))
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
@@ -469,6 +482,15 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
                                       "paddle_max_x": float(np.max(p["x"][g0])),
                                       "Kr_per_frequency": (np.abs(sep.Z_I) / np.abs(sep.Z_R)).tolist(),
                                       "f": sep.freq.tolist()}
+        if array:                        # the same window and band, the 20 gauges of IRR_ARRAY
+            *_, xa, _, Ea = _separation(run_dir, w["absorption"], IRR_ARRAY)
+            fa = mansard_funke(Ea, xa, 0.01, D, band=(IRR_FIRST_ORDER[0] / IRR_TP, IRR_FIRST_ORDER[1] / IRR_TP))
+            out["absorption"][control].update({
+                "array_gauges": [float(v) for v in xa],
+                "Hm0_towards_paddle_first_order_array": fa.Hm0_reflected,
+                "Hm0_from_paddle_first_order_array": fa.Hm0_incident,
+                "ratio_first_order_array": fa.Hm0_incident / fa.Hm0_reflected,
+                "Kr_per_frequency_array": (np.abs(fa.Z_I) / np.abs(fa.Z_R)).tolist(), "f_array": fa.freq.tolist()})
     return out
 
 
@@ -508,7 +530,7 @@ def irregular_figure(r: dict) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     g, a = r["generation"], r["absorption"]
-    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r), absorber=_absorber(r))
+    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r), absorber=_absorber(r), array=bool(r.get("array")))
                 for c in ("absorbing", "none") if c in a}
     fig, ax = plt.subplots(1 + len(run_dirs), 1, figsize=(8, 3.4 * (1 + len(run_dirs))))
     ax[0].plot(g["f_target"], g["S_target"], "k.-", lw=1, label="target signal")
@@ -534,6 +556,8 @@ def irregular_figure(r: dict) -> None:
         v = a[control]
         first = (f", {IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp: {100 * v['ratio_first_order']:.1f} %"
                  if "ratio_first_order" in v else "")
+        if "ratio_first_order_array" in v:
+            first += f", {len(v['array_gauges'])} gauges: {100 * v['ratio_first_order_array']:.1f} %"
         label = IRR_ABSORBERS[_absorber(r)][3] if control == "absorbing" else ""
         ax[1 + i].set_title(f"paddle {control}{f' ({label})' if label else ''}: "
                             f"eta at x = {x[j]:g} m; green: generation window, red: absorption window\n"
@@ -630,9 +654,10 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
     if irr is not None:
         results[_irr_key(irr)] = irr
     irr_runs = sorted((v for k, v in results.items()
-                       if k.startswith(tuple(f"irregular_{_walls_tag(b)}{a[1]}dp" for b in IRR_WALLS
-                                             for a in IRR_ABSORBERS.values()))),
-                      key=lambda r: (_walls(r) != "repulsive", r["dp"], list(IRR_ABSORBERS).index(_absorber(r))))
+                       if k.startswith(tuple(f"irregular_{_walls_tag(b)}{a[1]}{arr}dp" for b in IRR_WALLS
+                                             for a in IRR_ABSORBERS.values() for arr in ("", "array_")))),
+                      key=lambda r: (_walls(r) != "repulsive", r["dp"], list(IRR_ABSORBERS).index(_absorber(r)),
+                                     bool(r.get("array"))))
     if irr_runs:
         results["irregular"] = irr_runs[0]
     if dens is not None:
@@ -795,11 +820,15 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
             g, a = c["generation"], c["absorption"]
             none = a.get("none")
             first = a["absorbing"].get("ratio_first_order")
-            walls = _walls(c) + (f", {IRR_ABSORBERS[_absorber(c)][3]}" if _absorber(c) != "long_wave" else "")
+            arr = a["absorbing"].get("ratio_first_order_array")
+            walls = _walls(c) + (f", {IRR_ABSORBERS[_absorber(c)][3]}" if _absorber(c) != "long_wave" else "") \
+                + (f", {len(a['absorbing']['array_gauges'])}-gauge array" if arr is not None else "")
             lines.append(f"| {walls} | {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
                          f"{g['Tp_incident']:.3f} | {100 * g['Tp_error']:+.1f} % | {g['Hm0_reflected']:.4f} | "
                          f"{100 * a['absorbing']['ratio']:.1f} % | "
-                         + (f"{100 * first:.1f} % | " if first is not None else "not recorded | ")
+                         + (f"{100 * first:.1f} % | " if first is not None and arr is None else
+                            f"{100 * arr:.1f} % ({len(a['absorbing']['array_gauges'])} gauges; 3 gauges: "
+                            f"{100 * first:.1f} %) | " if arr is not None else "not recorded | ")
                          + (f"{100 * none['ratio']:.1f} % | " if none else "not run | ")
                          + f"{1000 * a['absorbing']['paddle_mean_x']:+.1f}, "
                          + (f"{1000 * none['paddle_mean_x']:+.1f} |" if none else "- |"))
@@ -854,6 +883,8 @@ def main() -> int:
                     help="irregular: the absorbing paddle's variant: delay (it reads its gauge D/sqrt(g d) earlier, "
                          "paddle.absorber_delay) or dispersive (paddle.absorber_gain)")
     ap.add_argument("--irr-absorber-delay", action="store_true", help="the same as --irr-absorber delay")
+    ap.add_argument("--irr-array", action="store_true",
+                    help="irregular: the gauge array IRR_ARRAY as well, and the absorption also separated on it")
     ap.add_argument("--irr-calibrated", action="store_true",
                     help="irregular: the generation again with the flume's calibration from the run at --irr-dp")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
@@ -894,7 +925,7 @@ def main() -> int:
         if controls[0] != "absorbing" or not set(controls) <= {"absorbing", "none"}:
             raise SystemExit("--irr-controls: absorbing first, then optionally none")
         absorber = "delay" if args.irr_absorber_delay else args.irr_absorber
-        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary, absorber)
+        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary, absorber, args.irr_array)
         if args.irr_calibrated:
             irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary,
                                                                 absorber)
