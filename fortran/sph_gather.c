@@ -89,3 +89,26 @@ void sph_gather_records_sp(int n, const int *idx, const float *rec, float *x, fl
         for (int f = 0; f < 8; f++) out[f][k] = r[f];
     }
 }
+
+/* the 4-float records whose first three fields are kept (the SPS stresses, "mixed"); with
+   SSE four records are transposed at once */
+void sph_gather_records3_sp(int n, const int *idx, const float *rec, float *a, float *b, float *c)
+{
+    int k = 0;
+#ifdef __AVX2__
+    for (; k + 4 <= n; k += 4) {
+        __m128 r0 = _mm_loadu_ps(rec + 4 * (size_t)(idx[k] - 1));
+        __m128 r1 = _mm_loadu_ps(rec + 4 * (size_t)(idx[k + 1] - 1));
+        __m128 r2 = _mm_loadu_ps(rec + 4 * (size_t)(idx[k + 2] - 1));
+        __m128 r3 = _mm_loadu_ps(rec + 4 * (size_t)(idx[k + 3] - 1));
+        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+        _mm_storeu_ps(a + k, r0);
+        _mm_storeu_ps(b + k, r1);
+        _mm_storeu_ps(c + k, r2);
+    }
+#endif
+    for (; k < n; k++) {
+        const float *r = rec + 4 * (size_t)(idx[k] - 1);
+        a[k] = r[0]; b[k] = r[1]; c[k] = r[2];
+    }
+}

@@ -9,13 +9,18 @@ module sph_kernels
   implicit none
   private
   public :: KERNEL_GAUSSIAN, KERNEL_QUADRATIC, KERNEL_CUBIC, KERNEL_WENDLAND
-  public :: kernel_is_valid, kernel_values, kernel_gradient_factors, kernel_tables, kernel_tables_sp, &
+  public :: kernel_is_valid, kernel_values, kernel_gradient_factors, kernel_tables, &
             kernel_w0, kernel_name
 
   integer, parameter :: KERNEL_GAUSSIAN = 1   !< exp(-q^2), shifted to vanish at q = 2
   integer, parameter :: KERNEL_QUADRATIC = 2  !< Johnson et al. (1996), used by Didier & Neves
   integer, parameter :: KERNEL_CUBIC = 3      !< Monaghan & Lattanzio (1985) cubic spline
   integer, parameter :: KERNEL_WENDLAND = 5   !< Wendland C2 (1995); SPHysics numbering
+
+  !> F and W tables in double or (the pair loop of physics.precision = "mixed") single precision
+  interface kernel_tables
+    module procedure kernel_tables_dp, kernel_tables_sp
+  end interface
 
   ! exp(-4): value of the untruncated Gaussian at the support radius
   real(dp), parameter :: e4 = 0.018315638888734179_dp
@@ -70,10 +75,10 @@ contains
   !> The gradient factor F(r) = (1/r) dW/dr and the value W(r) for n squared distances r2
   !> (both zero beyond 2h; F for r > 0).  One vectorised loop per kernel, the select case
   !> outside it: the pair loop calls this once per particle.
-  pure subroutine kernel_tables(kernel, h, n, r2, f, w)
+  pure subroutine kernel_tables_dp(kernel, h, n, r2, f, w)
     integer, parameter :: wp = dp
     include 'sph_kernel_tables.inc'
-  end subroutine kernel_tables
+  end subroutine kernel_tables_dp
 
   !> kernel_tables in single precision (the pair loop of physics.precision = "mixed").
   pure subroutine kernel_tables_sp(kernel, h, n, r2, f, w)

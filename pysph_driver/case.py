@@ -143,7 +143,7 @@ class Physics:
     density_diffusion: str = spec("none", doc="delta-SPH density diffusion (Molteni & Colagrossi 2009)",
                                   choices=("none", "molteni"))
     delta: float = spec(0.1, doc="delta-SPH coefficient", ge=0.0)
-    precision: str = spec("double", doc="arithmetic of the pair loop: double, or mixed (partner data, kernel, pair terms and their sums in single precision, the state and the time integration in double; about 1.5x faster; for artificial viscosity with dynamic boundaries and no density diffusion, in a domain at most 8192 particle spacings long)", choices=("double", "mixed"))
+    precision: str = spec("double", doc="arithmetic of the pair loop: double, or mixed (partner data, kernel, pair terms and their sums in single precision, the state and the time integration in double; about 1.5x faster; in a domain at most 8192 particle spacings long)", choices=("double", "mixed"))
 
 
 @dataclass
@@ -514,20 +514,10 @@ def _check_absorber(pa: Paddle, src: str) -> None:
 
 
 def _check_precision(ph: Physics, extent: float, src: str) -> None:
-    """The single-precision pair loop covers artificial viscosity with dynamic boundaries; its
-    positions are single precision within the domain, whose rounding (2^-24 of the domain's
-    size) stays under 1e-3 dp up to 8192 particle spacings (2^13)."""
-    if ph.precision != "mixed":
-        return
-    if ph.viscosity != "artificial":
-        raise InputError(f'"mixed" is for viscosity = "artificial" (got "{ph.viscosity}")', src,
-                         key="physics.precision")
-    if ph.boundary != "dynamic":
-        raise InputError(f'"mixed" is for boundary = "dynamic" (got "{ph.boundary}")', src,
-                         key="physics.precision")
-    if ph.density_diffusion != "none":
-        raise InputError('"mixed" is not for density_diffusion', src, key="physics.precision")
-    if extent > 8192:
+    """The single-precision pair loop holds positions within the domain in single precision:
+    their rounding (2^-24 of the domain's size) stays under 1e-3 dp up to 8192 particle
+    spacings (2^13)."""
+    if ph.precision == "mixed" and extent > 8192:
         raise InputError(f'"mixed" needs a domain at most 8192 particle spacings long (here {extent:.0f})',
                          src, key="physics.precision")
 
@@ -548,6 +538,7 @@ def validate_case(case: Case) -> None:
     dp = case.particles.dp
     if (x_right - x_left) / dp > 2.0e5 or fl.height / dp > 2.0e5:
         raise InputError(f"dp = {dp:g} m is far too small for this tank", src, key="particles.dp")
+    _check_precision(case.physics, max(x_right - x_left, fl.height) / dp, src)
     wa.regions = _boxes(wa.regions, "water.regions", src)
     wa.anchor = _numbers(wa.anchor, 2, "water.anchor", src)
     swl = wa.still_water_depth
@@ -570,7 +561,6 @@ def validate_case(case: Case) -> None:
         if r[0] < x_left - 1e-9 or r[1] > x_right + 1e-9 or r[3] > fl.height + 1e-9 or r[2] < min(p[1] for p in bed) - 1e-9:
             raise InputError("water region lies outside the tank", src, key=f"water.regions[{i}]")
     case.physics.filter_zones = _boxes(case.physics.filter_zones, "physics.filter_zones", src)
-    _check_precision(case.physics, max(x_right - x_left, fl.height) / dp, src)
     if len(case.physics.filter_zones) > 16:
         raise InputError("at most 16 filter zones", src, key="physics.filter_zones")
     for i, w in enumerate(fl.walls):

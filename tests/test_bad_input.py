@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import re
+
 import pytest
 
 from conftest import CASES, run_cli, still_water_case
@@ -69,15 +71,14 @@ def test_calibration_gains_refused(tmp_path, wave_type, gains, text):
     _check_refused(tmp_path, p, "wave.gains", text)
 
 
-@pytest.mark.parametrize("physics, text", [
-    ('precision = "mixed"', '"artificial"'),                      # the breakwater: laminar + SPS
-    ('precision = "mixed"\nviscosity = "artificial"', '"dynamic"'),
-    ('precision = "single"', "unknown option")])
-def test_mixed_precision_refused(tmp_path, physics, text):
+@pytest.mark.parametrize("keys, text", [
+    ('[physics]\nprecision = "mixed"', "8192 particle spacings"),      # dp = 0.5 mm: 8,700 spacings
+    ('[physics]\nprecision = "single"', "unknown option")])
+def test_mixed_precision_refused(tmp_path, keys, text):
     src = (CASES / "breakwater.toml").read_text()
-    assert 'viscosity = "laminar_sps"' in src
-    src = src.replace('viscosity = "laminar_sps"\n', "")
-    p = _write(tmp_path, "precision.toml", src.replace("[physics]\n", f"[physics]\n{physics}\n"))
+    src = src.replace("[physics]\n", keys + "\n", 1).replace("[particles]\n", "[particles]\nmax_particles = 1000000000\n", 1)
+    src = re.sub(r"(?m)^dp = .*$", "dp = 0.0005", src, count=1)
+    p = _write(tmp_path, "precision.toml", src)
     _check_refused(tmp_path, p, "physics.precision", text)
 
 

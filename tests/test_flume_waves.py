@@ -18,7 +18,7 @@ H, T, D = 0.10, 1.3, 0.266
 
 
 def flat_flume(length: float, dp: float, control: str, t_end: float, extra_wave: str = "",
-               gauges=(2.0,), height: float = H, period: float = T) -> str:
+               gauges=(2.0,), height: float = H, period: float = T, precision: str = "double") -> str:
     return f"""
 name = "flat_flume"
 [flume]
@@ -33,6 +33,7 @@ dp = {dp}
 kernel = "quadratic"
 viscosity = "laminar_sps"
 boundary = "repulsive"
+precision = "{precision}"
 sound_speed_coefficient = 12.0
 density_filter = "shepard"
 filter_every = 30
@@ -77,6 +78,7 @@ ABS_WINDOW = (6 * T, 7 * T)      # 7.8-9.1 s: every reflected wave has been back
 def coarse_runs():
     stop = f"stop_time = {2 * T}"
     texts = {"generation": flat_flume(5.6, 0.02, "absorbing", 8.8, gauges=GEN_GAUGES),
+             "generation_mixed": flat_flume(5.6, 0.02, "absorbing", 8.8, gauges=GEN_GAUGES, precision="mixed"),
              "fixed": flat_flume(3.0, 0.02, "none", 7 * T, extra_wave=stop, gauges=ABS_GAUGES),
              "absorbing": flat_flume(3.0, 0.02, "absorbing", 7 * T, extra_wave=stop, gauges=ABS_GAUGES)}
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
@@ -108,6 +110,25 @@ def test_generation_height_and_period_coarse(coarse_runs):
         heights, periods = waves_3_to_6(eta[:, i], t)
         assert heights.mean() == pytest.approx(H, rel=0.10), (x, heights)
         assert periods.mean() == pytest.approx(T, rel=0.01), (x, periods)
+
+
+def test_mixed_precision_generation_matches_double(coarse_runs):
+    """physics.precision = "mixed" (single-precision pair loop: quadratic kernel, laminar +
+    SPS, repulsive walls with the gradient correction, absorbing paddle): waves 3-6 at
+    x = 0.6 m meet the same criteria; their mean period is within 1 % of the double run's,
+    and their mean height differs from it by less than half the spread of the double run's
+    four heights (measured: 0.1003 against 0.0978 m, +2.6 %; the double run's waves span
+    0.0946-0.1025 m: at H/dp = 5 single waves are that noisy, and round-off changes which
+    particles make the noise)."""
+    _, _, t, eta = coarse_runs["generation"]
+    _, _, tm, etam = coarse_runs["generation_mixed"]
+    h_d, p_d = waves_3_to_6(eta[:, 0], t)
+    h_m, p_m = waves_3_to_6(etam[:, 0], tm)
+    assert h_m.mean() == pytest.approx(H, rel=0.10), h_m
+    assert p_m.mean() == pytest.approx(T, rel=0.01), p_m
+    assert abs(h_m.mean() - h_d.mean()) < 0.5 * (h_d.max() - h_d.min()), (h_m, h_d)
+    assert p_m.mean() == pytest.approx(p_d.mean(), rel=0.01), (p_m, p_d)
+    assert not np.array_equal(eta, etam)          # the two runs are not the same arithmetic
 
 
 def _wave_energy(record, window) -> float:

@@ -46,6 +46,7 @@ def _run(tmp_path: Path, case: str, dp: float, steps: int, threads: int, overrid
     ("dam_break.toml", 0.03, 50, ()),    # Wendland, artificial viscosity, dynamic BC, MLS, XSPH
     ("dam_break.toml", 0.03, 50, ("physics.precision=mixed",)),   # the single-precision pair loop
     ("breakwater.toml", 0.02, 50, ()),   # quadratic, laminar + SPS, repulsive BC, paddle, Shepard
+    ("breakwater.toml", 0.02, 50, ("physics.precision=mixed",)),
 ])
 def test_one_and_two_threads_bitwise_identical(tmp_path, case, dp, steps, overrides):
     a = _run(tmp_path, case, dp, steps, 1, overrides)
