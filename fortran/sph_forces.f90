@@ -135,18 +135,26 @@ contains
     !$omp parallel
     !$omp do schedule(static)
     do i = 1, ps%n
-      rec(1, i) = ps%x(i); rec(2, i) = ps%z(i); rec(3, i) = ps%u(i); rec(4, i) = ps%w(i)
-      rec(5, i) = ps%rho(i); rec(6, i) = ps%p(i); rec(7, i) = ps%mass(i); rec(8, i) = ps%cs(i)
-      if (mixed) then
+      if (mixed) then                           ! single-precision records only
         rec_sp(1, i) = real(ps%x(i) - cfg%xmin, sp); rec_sp(2, i) = real(ps%z(i) - cfg%zmin, sp)
-        rec_sp(3:8, i) = real(rec(3:8, i), sp)
-      end if
-      if (sps) then
-        rec_sps(1, i) = ps%txx(i) / ps%rho(i)
-        rec_sps(2, i) = ps%txz(i) / ps%rho(i)
-        rec_sps(3, i) = ps%tzz(i) / ps%rho(i)
-        rec_sps(4, i) = 0.0_dp                ! padding: 4-wide loads in sph_gather.c
-        if (mixed) rec_sps_sp(:, i) = real(rec_sps(:, i), sp)
+        rec_sp(3, i) = real(ps%u(i), sp); rec_sp(4, i) = real(ps%w(i), sp)
+        rec_sp(5, i) = real(ps%rho(i), sp); rec_sp(6, i) = real(ps%p(i), sp)
+        rec_sp(7, i) = real(ps%mass(i), sp); rec_sp(8, i) = real(ps%cs(i), sp)
+        if (sps) then
+          rec_sps_sp(1, i) = real(ps%txx(i) / ps%rho(i), sp)
+          rec_sps_sp(2, i) = real(ps%txz(i) / ps%rho(i), sp)
+          rec_sps_sp(3, i) = real(ps%tzz(i) / ps%rho(i), sp)
+          rec_sps_sp(4, i) = 0.0_sp
+        end if
+      else
+        rec(1, i) = ps%x(i); rec(2, i) = ps%z(i); rec(3, i) = ps%u(i); rec(4, i) = ps%w(i)
+        rec(5, i) = ps%rho(i); rec(6, i) = ps%p(i); rec(7, i) = ps%mass(i); rec(8, i) = ps%cs(i)
+        if (sps) then
+          rec_sps(1, i) = ps%txx(i) / ps%rho(i)
+          rec_sps(2, i) = ps%txz(i) / ps%rho(i)
+          rec_sps(3, i) = ps%tzz(i) / ps%rho(i)
+          rec_sps(4, i) = 0.0_dp                ! padding: 4-wide loads in sph_gather.c
+        end if
       end if
     end do
     !$omp end do
