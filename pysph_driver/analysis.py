@@ -65,6 +65,9 @@ class Separation:
     band: tuple[float, float]
     excluded: list[tuple[float, str]] = field(default_factory=list)
     messages: list[str] = field(default_factory=list)
+    # Mansard & Funke with P > 2 gauges: the Hm0 that the fit's residual puts on each
+    # separated wave (the same on both), i.e. the separation's floor; NaN otherwise
+    Hm0_noise: float = float("nan")
 
 
 @dataclass
@@ -196,7 +199,7 @@ def _ranges(f: np.ndarray, df: float) -> str:
 
 
 def _finish(method, freq, ZI, ZR, keep, excluded_reason, df, band, fp, messages,
-            why: str) -> Separation:
+            why: str, noise_var=None) -> Separation:
     excluded = [(float(f), r) for f, r, k in zip(freq, excluded_reason, keep) if not k]
     if not np.any(keep):
         raise ValueError(f"{method}: every frequency in the band {band[0]:.4g}-{band[1]:.4g} Hz "
@@ -225,7 +228,9 @@ def _finish(method, freq, ZI, ZR, keep, excluded_reason, df, band, fp, messages,
         S_I=np.abs(ZI) ** 2 / (2.0 * df), S_R=np.abs(ZR) ** 2 / (2.0 * df), df=df,
         Hm0_incident=4.0 * math.sqrt(m0I), Hm0_reflected=4.0 * math.sqrt(m0R),
         H_incident=math.sqrt(8.0 * m0I), H_reflected=math.sqrt(8.0 * m0R),
-        Kr=Kr, f_peak=fp, band=band, excluded=excluded, messages=messages)
+        Kr=Kr, f_peak=fp, band=band, excluded=excluded, messages=messages,
+        Hm0_noise=(4.0 * math.sqrt(float(np.sum(noise_var[keep])) / 2.0) if noise_var is not None
+                   else float("nan")))
 
 
 # ----------------------------------------------------------------------------------
@@ -251,6 +256,9 @@ def mansard_funke(eta, x, dt: float, depth: float, band=None, g: float = G) -> S
     exceeds what the two-gauge method tolerates at Goda & Suzuki's limit
     dx/L = 0.05 (1 / (2 sin^2(0.1 pi)) = 5.24), i.e. when
     sum_{p<q} sin^2(k x_pq) < (P/2) sin^2(0.1 pi) (= 0.143 for three gauges).
+    ``Hm0_noise`` is the separation's floor: with P > 2 gauges the least-squares residual
+    estimates the gauges' noise (s^2 = sum_p |residual|^2 / (P - 2) per frequency), and
+    4 sqrt(sum_f s^2 P / (2 D)) is the Hm0 that noise puts on each separated wave.
     Excluded frequencies are returned in ``excluded``, logged as a warning and
     summarised in ``messages``; a gauge pair that is singular at the peak
     frequency, and commensurate spacings, are noted in ``messages``.
@@ -287,6 +295,12 @@ def mansard_funke(eta, x, dt: float, depth: float, band=None, g: float = G) -> S
     with np.errstate(divide="ignore", invalid="ignore"):
         ZI = (P * u - s * v) / D
         ZR = (P * v - np.conj(s) * u) / D
+        # The floor: each frequency leaves P - 2 complex degrees of freedom to the residual,
+        # whose mean square estimates the gauges' noise variance s2 (whatever two linear
+        # waves do not explain); the separated amplitudes then carry s2 [(A^H A)^-1]_00 =
+        # s2 P / D each.
+        resid = B - ZI[None, :] * np.exp(-1j * beta) - ZR[None, :] * np.exp(1j * beta)
+        noise_var = np.sum(np.abs(resid) ** 2, axis=0) / (P - 2) * P / D
     reasons = [
         f"near-singular spacing: sum sin^2(k x_pq) = {q:.3g} < {threshold:.3g} "
         f"(k x12 = {b1:.3f} pi, k x13 = {b2:.3f} pi)"
@@ -320,7 +334,7 @@ def mansard_funke(eta, x, dt: float, depth: float, band=None, g: float = G) -> S
                 f"the other gauge(s)")
             logger.info(messages[-1])
     return _finish(method, f, ZI, ZR, keep, reasons, df, band, fp, messages,
-                   "near-singular gauge spacing")
+                   "near-singular gauge spacing", noise_var)
 
 
 def calibration_gains(eta, x, dt: float, depth: float, wave, t0: float, max_gain: float = 2.0,

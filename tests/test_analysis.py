@@ -367,3 +367,24 @@ def test_calibration_gains_make_up_a_known_loss():
     np.testing.assert_allclose(again[strong, 1], gained.gain[strong], rtol=1e-6)
     with pytest.raises(ValueError, match="whole number"):
         calibration_gains(eta[:, :1000], x, 0.01, d, wave, t0=5.8)
+
+
+@pytest.mark.parametrize("x", [X, np.linspace(0.0, 0.75, 8)])
+def test_mansard_funke_floor_from_the_residual(x):
+    """Hm0_noise, the Hm0 the fit's residual puts on each separated wave, against the white
+    noise added to the gauges: E|Z|^2 = 4 sigma^2 / n per bin, carried onto each wave as
+    sigma_Z^2 P / D (P gauges, D = 4 sum sin^2(k x_pq)).  The wave is on a bin, so that
+    the noise is all the two-wave model misses; without noise there is no floor.  (With
+    components between the bins their leakage, whose wavenumber is not the bin's, adds to
+    the floor: it is what the model does not explain.)"""
+    sigma = 0.02 * H
+    eta = regular_records(x, 200 * 130, noise=0.02)
+    s = mansard_funke(eta, x, DT, D)
+    n, P = eta.shape[1], len(x)
+    beta = (x - x[0])[:, None] * np.asarray(wavenumber(1.0 / s.freq, D))[None, :]
+    iu, ju = np.triu_indices(P, 1)
+    Dk = 4.0 * np.sum(np.sin(beta[ju] - beta[iu]) ** 2, axis=0)
+    expected = 4.0 * np.sqrt(np.sum(4.0 * sigma ** 2 / n * P / Dk) / 2.0)
+    assert s.Hm0_noise == pytest.approx(expected, rel=0.1)
+    clean = mansard_funke(regular_records(x, 80 * 130, noise=0.0), x, DT, D)
+    assert clean.Hm0_noise < 1e-6 * H

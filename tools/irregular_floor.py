@@ -4,11 +4,11 @@ For each run of docs/validation/runs/ named on the command line, Mansard & Funke
 least-squares separation on the three gauges (0.6, 0.79, 1.05 m) over 0.5-1.5 fp, in three
 windows: before any reflection reaches the gauges (2.3-9.7 s), the generation window and the
 absorption window of tools/validate.py.  Beside the Hm0 moving away from and towards the
-paddle it prints the Hm0 that the fit's residual implies on each direction: with three
-gauges and two unknown waves each frequency leaves one complex degree of freedom; its
-residual estimates the gauges' noise variance s^2 (whatever the two-wave model does not
-explain: SPH surface noise, bound harmonics, dispersion error), and s^2 (A^H A)^-1 is the
-variance it puts on each separated amplitude.
+paddle it prints the separation's floor, ``Separation.Hm0_noise``: with three gauges and two
+unknown waves each frequency leaves one complex degree of freedom; its residual estimates
+the gauges' noise variance s^2 (whatever the two-wave model does not explain: SPH surface
+noise, bound harmonics, dispersion error), and s^2 (A^H A)^-1 is the variance it puts on
+each separated amplitude.
 
     python tools/irregular_floor.py irregular_wall_absorbing_delay_dp0.01 ...
     python tools/irregular_floor.py --array irregular_wall_absorbing_delay_array_dp0.01
@@ -20,39 +20,17 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import validate as v                                     # noqa: E402
-from pysph_driver.output import RunFile                  # noqa: E402
-from pysph_driver.waves import wavenumber                # noqa: E402
+from pysph_driver.analysis import mansard_funke          # noqa: E402
 
 
 def floor(run: str, window, gauges=v.IRR_SEP) -> tuple[float, float, float]:
     """(Hm0 away from the paddle, Hm0 towards it, Hm0 of the residual noise on each), m."""
-    with RunFile(v.RUNS / run) as rf:
-        t, x, eta = rf.gauges()
-    keep = [i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in gauges)]
-    if len(keep) != len(gauges):
-        raise SystemExit(f"{run}: the run has {len(keep)} of the {len(gauges)} gauges")
-    xs = np.asarray(x)[keep] - min(gauges)
-    dt = 0.01
-    n = int(round((window[1] - window[0]) / dt))
-    tu = window[0] + dt * np.arange(n)
-    Z = np.fft.rfft(np.vstack([np.interp(tu, t, eta[i]) for i in keep]), axis=1) * 2 / n
-    f = np.fft.rfftfreq(n, dt)
-    m_i = m_r = m_n = 0.0
-    for fi in np.where((f >= v.IRR_FIRST_ORDER[0] / v.IRR_TP) & (f <= v.IRR_FIRST_ORDER[1] / v.IRR_TP))[0]:
-        k = float(wavenumber(1.0 / f[fi], v.D))
-        A = np.stack([np.exp(-1j * k * xs), np.exp(1j * k * xs)], axis=1)
-        z = np.linalg.lstsq(A, Z[:, fi], rcond=None)[0]
-        s2 = np.sum(np.abs(Z[:, fi] - A @ z) ** 2) / (len(xs) - 2)
-        cov = s2 * np.linalg.inv(A.conj().T @ A)
-        m_i += abs(z[0]) ** 2 / 2
-        m_r += abs(z[1]) ** 2 / 2
-        m_n += cov[0, 0].real / 2
-    return 4 * np.sqrt(m_i), 4 * np.sqrt(m_r), 4 * np.sqrt(m_n)
+    *_, x, _, E = v._separation(v.RUNS / run, window, gauges)
+    sep = mansard_funke(E, x, 0.01, v.D, band=(v.IRR_FIRST_ORDER[0] / v.IRR_TP, v.IRR_FIRST_ORDER[1] / v.IRR_TP))
+    return sep.Hm0_incident, sep.Hm0_reflected, sep.Hm0_noise
 
 
 def main() -> int:

@@ -477,6 +477,7 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
                                       "Hm0_towards_paddle_first_order": first.Hm0_reflected,
                                       "Hm0_from_paddle_first_order": first.Hm0_incident,
                                       "ratio_first_order": first.Hm0_incident / first.Hm0_reflected,
+                                      "Hm0_noise_first_order": first.Hm0_noise,
                                       "paddle_mean_x": float(np.mean(p["x"][g0])),
                                       "paddle_min_x": float(np.min(p["x"][g0])),
                                       "paddle_max_x": float(np.max(p["x"][g0])),
@@ -490,6 +491,7 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
                 "Hm0_towards_paddle_first_order_array": fa.Hm0_reflected,
                 "Hm0_from_paddle_first_order_array": fa.Hm0_incident,
                 "ratio_first_order_array": fa.Hm0_incident / fa.Hm0_reflected,
+                "Hm0_noise_first_order_array": fa.Hm0_noise,
                 "Kr_per_frequency_array": (np.abs(fa.Z_I) / np.abs(fa.Z_R)).tolist(), "f_array": fa.freq.tolist()})
     return out
 
