@@ -99,20 +99,31 @@ module sph_forces
 
 contains
 
-  !> Work arrays of the pair loop (once per particle count; called by the API set-up).
+  !> Work arrays of the pair loop (once per particle count and precision; called by the API
+  !> set-up): the double or the single-precision records, as cfg%pair_precision asks.
   subroutine forces_setup(n)
     integer, intent(in) :: n
-    if (allocated(rec)) then
+    logical :: mixed
+    mixed = (cfg%pair_precision == PRECISION_MIXED)
+    if (mixed .and. allocated(rec_sp)) then
+      if (size(rec_sp, 2) == n) return
+    else if (.not. mixed .and. allocated(rec)) then
       if (size(rec, 2) == n) return
-      deallocate(rec, rec_sps, rec_sp, rec_sps_sp)
     end if
-    allocate(rec(NREC, n), rec_sps(4, n), rec_sp(NREC, n), rec_sps_sp(4, n))
+    if (allocated(rec)) deallocate(rec, rec_sps)
+    if (allocated(rec_sp)) deallocate(rec_sp, rec_sps_sp)
+    if (mixed) then
+      allocate(rec_sp(NREC, n), rec_sps_sp(4, n))
+    else
+      allocate(rec(NREC, n), rec_sps(4, n))
+    end if
   end subroutine forces_setup
 
   !> Bytes allocated by the work arrays of the pair loop.
   real(dp) function forces_memory() result(bytes)
     bytes = 0.0_dp
-    if (allocated(rec)) bytes = 8.0_dp * (size(rec) + size(rec_sps)) + 4.0_dp * (size(rec_sp) + size(rec_sps_sp))
+    if (allocated(rec)) bytes = bytes + 8.0_dp * (size(rec) + size(rec_sps))
+    if (allocated(rec_sp)) bytes = bytes + 4.0_dp * (size(rec_sp) + size(rec_sps_sp))
   end function forces_memory
 
   !> Evaluate all rates at the current positions. status /= 0 if some particle has more
