@@ -4,11 +4,13 @@ For each case, particle count and thread count, a fresh Python process (the Fort
 is process-global, so thread counts and memory measurements stay clean) builds the case
 with the particle spacing that gives about the requested number of *fluid* particles,
 takes a few warm-up steps through :class:`~pysph_driver.runner.Run` and then times
-``--steps`` steps three times.  Reported per measurement:
+``--steps`` steps ``--repeats`` times (3 by default).  Reported per measurement:
 
 - ``particles``: all particles (fluid + boundary; the per-particle figures use this), and
   the fluid count;
-- ``us_per_particle_step``: median over the 3 repeats of wall time / (steps * particles);
+- ``us_per_particle_step``: median over the repeats of wall time / (steps * particles),
+  and ``us_per_particle_step_best``, their minimum: on a machine shared with other jobs
+  the best of many repeats is the figure they disturbed least (``best`` in the table);
 - ``steps_per_s``: from the same median;
 - ``python_share``: 1 - (time spent in ``api_step``, as the Engine counts it) / (time of
   the whole loop), median over the repeats; what is outside ``api_step`` is the Python
@@ -124,7 +126,7 @@ def _worker(spec: dict) -> dict:
     e = run.engine
     times, shares = [], []
     steps = spec["steps"]
-    for _ in range(REPEATS):
+    for _ in range(int(spec.get("repeats", REPEATS))):
         w0 = e.wall_seconds
         t0 = time.perf_counter()
         for _ in range(steps):
@@ -138,16 +140,18 @@ def _worker(spec: dict) -> dict:
     return {"case": spec["name"], "threads": e.threads(), "particles": n,
             "fluid": run.particles.n_fluid, "dp": spec["dp"], "steps": steps,
             "us_per_particle_step": 1e6 * t / (steps * n), "steps_per_s": steps / t,
+            "us_per_particle_step_best": 1e6 * min(times) / (steps * n), "repeats": len(times),
             "python_share": statistics.median(shares),
             "rss_bytes_per_particle": (rss1 - rss0) / n,
             "fortran_bytes_per_particle": fortran / n,
             "sorts": e.statistics().sorts, "dt": run.dt, "set": spec.get("set", [])}
 
 
-def measure(name: str, dp: float, threads: int, steps: int, overrides: list | None = None) -> dict:
+def measure(name: str, dp: float, threads: int, steps: int, overrides: list | None = None,
+            repeats: int = REPEATS) -> dict:
     """Run one measurement in a fresh process (overrides: case keys, "key=value")."""
     spec = {"name": name, "case_file": str(case_path(name)), "dp": dp, "threads": threads,
-            "steps": steps, "set": list(overrides or [])}
+            "steps": steps, "set": list(overrides or []), "repeats": repeats}
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS="1",
                OMP_PROC_BIND=os.environ.get("OMP_PROC_BIND", "false"))
     code = ("import json, sys; from pysph_driver.bench import _worker; "
@@ -162,12 +166,13 @@ def measure(name: str, dp: float, threads: int, steps: int, overrides: list | No
 
 
 HEADER = (f"{'case':<10} {'threads':>7} {'particles':>10} {'fluid':>9} {'dp (m)':>9} "
-          f"{'us/particle-step':>16} {'steps/s':>9} {'python':>7} {'rss B/p':>8} {'core B/p':>8}")
+          f"{'us/particle-step':>16} {'best':>6} {'steps/s':>9} {'python':>7} {'rss B/p':>8} {'core B/p':>8}")
 
 
 def format_row(r: dict) -> str:
     return (f"{r['case']:<10} {r['threads']:>7d} {r['particles']:>10d} {r['fluid']:>9d} "
-            f"{r['dp']:>9.5f} {r['us_per_particle_step']:>16.3f} {r['steps_per_s']:>9.1f} "
+            f"{r['dp']:>9.5f} {r['us_per_particle_step']:>16.3f} {r['us_per_particle_step_best']:>6.3f} "
+            f"{r['steps_per_s']:>9.1f} "
             f"{100 * r['python_share']:>6.1f}% {r['rss_bytes_per_particle']:>8.0f} "
             f"{r['fortran_bytes_per_particle']:>8.0f}")
 
@@ -189,7 +194,7 @@ def main(args) -> int:
             dp = spacing_for(name, n)
             steps = args.steps or default_steps(n)
             for t in threads:
-                r = measure(name, dp, t, steps, overrides)
+                r = measure(name, dp, t, steps, overrides, getattr(args, "repeats", REPEATS))
                 results.append(r)
                 print(format_row(r), flush=True)
     if getattr(args, "json", None):

@@ -169,6 +169,8 @@ def _build_parser() -> argparse.ArgumentParser:
     b.add_argument("--particles", type=_positive_int, nargs="+")
     b.add_argument("--threads", type=_positive_int, nargs="+")
     b.add_argument("--steps", type=_positive_int, default=None)
+    b.add_argument("--repeats", type=_positive_int, default=3,
+                   help="timed repeats per measurement (default 3); the table gives their median and best")
     b.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case key in every measurement (repeatable), e.g. physics.precision=mixed")
     b.add_argument("--json", help="write the results as JSON")
