@@ -424,7 +424,8 @@ class StoppedWave:
         self.wave, self.stop, self.ramp = wave, stop_time, max(ramp, 1e-9)
 
     def _f(self, t):
-        return 1.0 - waves.ramp(np.asarray(t, float) - self.stop, self.ramp)
+        t = t if waves._scalar(t) else np.asarray(t, float)
+        return 1.0 - waves.ramp(t - self.stop, self.ramp)
 
     def paddle_position(self, t):
         return self.wave.paddle_position(t) * self._f(t)

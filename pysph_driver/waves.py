@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,8 +36,25 @@ ArrayLike = float | np.ndarray
 
 def _out(a: np.ndarray) -> ArrayLike:
     """Return a Python float for 0-d results, the array otherwise."""
+    if isinstance(a, float):
+        return a
     a = np.asarray(a)
     return float(a) if a.ndim == 0 else a
+
+
+def _scalar(*values) -> bool:
+    """True when every argument is a plain number.  The time loop calls the paddle and
+    target-wave functions a few times per step with one time each; with math instead of
+    numpy's 0-d arrays (a few microseconds per operation) they cost a third of what they
+    did, which was most of the Python share of a small flume run."""
+    return all(isinstance(v, (float, int)) for v in values)
+
+
+def _lib(*values):
+    """(math, *floats) for plain numbers, (numpy, *float arrays) otherwise."""
+    if _scalar(*values):
+        return (math, *(float(v) for v in values))
+    return (np, *(np.asarray(v, dtype=float) for v in values))
 
 
 def _positive(name: str, value, allow_inf: bool = False) -> np.ndarray:
@@ -238,8 +256,10 @@ def ramp(t: ArrayLike, duration: float) -> ArrayLike:
     sinusoid, so that the paddle velocity is the exact derivative of its position).
     """
     D = float(duration)
-    if not np.isfinite(D) or D < 0:
+    if not math.isfinite(D) or D < 0:
         raise ValueError(f"ramp duration must be finite and >= 0 (s), got {duration!r}")
+    if _scalar(t):
+        return 1.0 if D == 0.0 else (math.tanh(3.0 * float(t) / D) if t > 0.0 else 0.0)
     tt = np.asarray(t, dtype=float)
     if D == 0.0:
         return _out(np.ones_like(tt))
@@ -343,32 +363,28 @@ class RegularWave:
             return 0.0
         return float(stokes_bound_second_harmonic(self.height, self.k, self.kd))
 
-    def _ramp(self, t) -> np.ndarray:
-        return np.asarray(ramp(t, self.ramp_duration))
-
     def paddle_position(self, t: ArrayLike) -> ArrayLike:
         """X_b - X_0 = ramp A_b sin(omega t + phase) [+ ramp^2 a_2 sin 2(omega t + phase)] (m)."""
-        t = np.asarray(t, dtype=float)
-        r, th = self._ramp(t), self.omega * t + self.phase
-        return _out(r * self.amplitude_paddle * np.sin(th)
-                    + r ** 2 * self.amplitude_paddle_2 * np.sin(2.0 * th))
+        xp, t = _lib(t)
+        r, th = ramp(t, self.ramp_duration), self.omega * t + self.phase
+        return _out(r * self.amplitude_paddle * xp.sin(th)
+                    + r ** 2 * self.amplitude_paddle_2 * xp.sin(2.0 * th))
 
     def paddle_velocity(self, t: ArrayLike) -> ArrayLike:
         """U_b = ramp omega A_b cos(omega t + phase) [+ ramp^2 2 omega a_2 cos 2(...)] (m/s;
         the ramp is not differentiated)."""
-        t = np.asarray(t, dtype=float)
-        r, th = self._ramp(t), self.omega * t + self.phase
-        return _out(self.omega * (r * self.amplitude_paddle * np.cos(th)
-                                  + 2.0 * r ** 2 * self.amplitude_paddle_2 * np.cos(2.0 * th)))
+        xp, t = _lib(t)
+        r, th = ramp(t, self.ramp_duration), self.omega * t + self.phase
+        return _out(self.omega * (r * self.amplitude_paddle * xp.cos(th)
+                                  + 2.0 * r ** 2 * self.amplitude_paddle_2 * xp.cos(2.0 * th)))
 
     def elevation(self, x: ArrayLike, t: ArrayLike) -> ArrayLike:
         """eta = ramp H/2 cos(theta) [+ ramp^2 eta_2 cos(2 theta)], theta = k x - omega t -
         phase, x from the paddle rest position."""
-        x = np.asarray(x, dtype=float)
-        t = np.asarray(t, dtype=float)
-        r, th = self._ramp(t), self.k * x - self.omega * t - self.phase
-        return _out(r * 0.5 * self.height * np.cos(th)
-                    + r ** 2 * self.bound_amplitude_2 * np.cos(2.0 * th))
+        xp, x, t = _lib(x, t)
+        r, th = ramp(t, self.ramp_duration), self.k * x - self.omega * t - self.phase
+        return _out(r * 0.5 * self.height * xp.cos(th)
+                    + r ** 2 * self.bound_amplitude_2 * xp.cos(2.0 * th))
 
 
 # ----------------------------------------------------------------------------------

@@ -68,19 +68,22 @@ def _gauge_record(text: str) -> tuple[str, str, np.ndarray, np.ndarray]:
 # Coarse runs (dp = H/5), side by side on the two cores: generation in a 5.6 m flume (the
 # front reflected at its end, at the group velocity, is back at x = 0.6 m after 8.8 s, when
 # the run ends; wave 6 has passed by 8.5 s) and the absorption experiment in a 3 m flume
-# with a fixed and with an absorbing paddle.
+# with a fixed and with an absorbing paddle, the last also in mixed precision up to 3.9 s.
 GEN_GAUGES = (0.6,)
 ABS_GAUGES = tuple(round(0.2 + 0.1 * i, 2) for i in range(27))      # 0.2 ... 2.8 m
 ABS_WINDOW = (6 * T, 7 * T)      # 7.8-9.1 s: every reflected wave has been back at the paddle
+TRAIN_WINDOW = (2 * T, 3 * T)    # 2.6-3.9 s: the train fills most of the 3 m flume
+MIXED_END = 3 * T                # the mixed-precision run stops after the train window
 
 
 @pytest.fixture(scope="module")
 def coarse_runs():
     stop = f"stop_time = {2 * T}"
     texts = {"generation": flat_flume(5.6, 0.02, "absorbing", 8.8, gauges=GEN_GAUGES),
-             "generation_mixed": flat_flume(5.6, 0.02, "absorbing", 8.8, gauges=GEN_GAUGES, precision="mixed"),
              "fixed": flat_flume(3.0, 0.02, "none", 7 * T, extra_wave=stop, gauges=ABS_GAUGES),
-             "absorbing": flat_flume(3.0, 0.02, "absorbing", 7 * T, extra_wave=stop, gauges=ABS_GAUGES)}
+             "absorbing": flat_flume(3.0, 0.02, "absorbing", 7 * T, extra_wave=stop, gauges=ABS_GAUGES),
+             "absorbing_mixed": flat_flume(3.0, 0.02, "absorbing", MIXED_END, extra_wave=stop, gauges=ABS_GAUGES,
+                                           precision="mixed")}
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {name: pool.submit(_gauge_record, text) for name, text in texts.items()}
         out = {name: f.result() for name, f in futures.items()}
@@ -112,23 +115,26 @@ def test_generation_height_and_period_coarse(coarse_runs):
         assert periods.mean() == pytest.approx(T, rel=0.01), (x, periods)
 
 
-def test_mixed_precision_generation_matches_double(coarse_runs):
+def test_mixed_precision_train_matches_double(coarse_runs):
     """physics.precision = "mixed" (single-precision pair loop: quadratic kernel, laminar +
-    SPS, repulsive walls with the gradient correction, absorbing paddle): waves 3-6 at
-    x = 0.6 m meet the same criteria; their mean period is within 1 % of the double run's,
-    and their mean height differs from it by less than half the spread of the double run's
-    four heights (measured: 0.1003 against 0.0978 m, +2.6 %; the double run's waves span
-    0.0946-0.1025 m: at H/dp = 5 single waves are that noisy, and round-off changes which
-    particles make the noise)."""
-    _, _, t, eta = coarse_runs["generation"]
-    _, _, tm, etam = coarse_runs["generation_mixed"]
-    h_d, p_d = waves_3_to_6(eta[:, 0], t)
-    h_m, p_m = waves_3_to_6(etam[:, 0], tm)
-    assert h_m.mean() == pytest.approx(H, rel=0.10), h_m
-    assert p_m.mean() == pytest.approx(T, rel=0.01), p_m
-    assert abs(h_m.mean() - h_d.mean()) < 0.5 * (h_d.max() - h_d.min()), (h_m, h_d)
-    assert p_m.mean() == pytest.approx(p_d.mean(), rel=0.01), (p_m, p_d)
-    assert not np.array_equal(eta, etam)          # the two runs are not the same arithmetic
+    SPS, repulsive walls with the gradient correction, absorbing paddle), the 3 m flume up to
+    the end of the train window: the train's energy over 2.6-3.9 s is within 8 % of the
+    double run's (about 4 % in height; measured +2.7 %), and the 27 gauge records differ by
+    less than 0.3 of their rms (measured 0.145: at H/dp = 5 round-off changes which
+    particles make the surface noise; a 2 % error in the wave speed alone would give
+    0.3).  (Until stop 22 this compared waves 3-6 of the 5.6 m generation flume, a run that
+    cost as much as the other three; the Case1 deck in test_legacy.py checks the mixed
+    dam break against SPHysics.)"""
+    _, _, td, ed = coarse_runs["absorbing"]
+    _, _, tm, em = coarse_runs["absorbing_mixed"]
+    double = _wave_energy(coarse_runs["absorbing"], TRAIN_WINDOW)
+    mixed = _wave_energy(coarse_runs["absorbing_mixed"], TRAIN_WINDOW)
+    assert mixed == pytest.approx(double, rel=0.08), (mixed, double)
+    tu = np.arange(0.0, MIXED_END, 0.01)
+    a = np.column_stack([np.interp(tu, td, ed[:, i]) for i in range(ed.shape[1])])
+    b = np.column_stack([np.interp(tu, tm, em[:, i]) for i in range(em.shape[1])])
+    assert np.sqrt(np.mean((a - b) ** 2)) < 0.3 * np.sqrt(np.mean(a ** 2))
+    assert not np.array_equal(a, b)          # the two runs are not the same arithmetic
 
 
 def _wave_energy(record, window) -> float:
@@ -150,16 +156,19 @@ def test_absorption_removes_the_reflected_waves(coarse_runs):
     absorbing = _wave_energy(coarse_runs["absorbing"], ABS_WINDOW)
     # the waves were really there: over 2.6-3.9 s the train fills most of the flume
     # (a progressive wave of height H has <eta^2> = H^2/8; measured about 0.37 of that)
-    assert _wave_energy(coarse_runs["fixed"], (2 * T, 3 * T)) > 0.2 * H ** 2 / 8
+    assert _wave_energy(coarse_runs["fixed"], TRAIN_WINDOW) > 0.2 * H ** 2 / 8
     assert absorbing <= 0.2 * fixed, (absorbing, fixed)
 
 
 def test_paddle_gauge_reads_zero_on_still_water():
-    text = flat_flume(1.0, 0.01, "absorbing", 1.0, gauges=(0.5,)).replace(f"height = {H}", "height = 1e-9")
+    """Issue 3 Must show 3: within 0.25 dp over 1 s, here at the coarse test spacing
+    dp = 0.02 m (measured 0.043 dp; until stop 22 at dp = 0.01 m, eight times the work)."""
+    dp = 0.02
+    text = flat_flume(1.0, dp, "absorbing", 1.0, gauges=(0.5,)).replace(f"height = {H}", "height = 1e-9")
     run = Run(case_from_text(text), threads=2)
     res = run.run()
     assert res.status == "completed"
     _, values = run.probes.paddle_series.pending()
     eta = values[:, 4]                                                   # eta_measured
     eta = eta[np.isfinite(eta)]
-    assert np.abs(eta).max() < 0.25 * 0.01
+    assert eta.size > 90 and np.abs(eta).max() < 0.25 * dp

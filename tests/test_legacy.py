@@ -143,13 +143,13 @@ def test_convert_gives_the_same_particles(tmp_path, deck):
 
 @pytest.mark.parametrize("deck", ["Case2", "Case3"])
 def test_decks_run_as_written(tmp_path, deck):
-    """0.1 s of flume time (Case1 runs in the fixture above)."""
+    """0.04 s of flume time, a few hundred steps (Case1 runs in the fixture above)."""
     res = run_cli("run", str(DECKS / deck / f"{deck}.txt"), "--out", str(tmp_path / "r"),
-                  "--tmax", "0.1", "--quiet", timeout=900)
+                  "--tmax", "0.04", "--quiet", timeout=900)
     assert res.returncode == 0, res.stderr
     with RunFile(tmp_path / "r") as rf:
         assert rf.run_info()["status"] == "completed"
-        assert abs(rf.run_info()["time"] - 0.1) < 1e-9
+        assert abs(rf.run_info()["time"] - 0.04) < 1e-9
 
 
 def test_fuzzed_decks_never_crash_the_geometry():

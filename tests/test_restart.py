@@ -113,9 +113,7 @@ def _wait_for_snapshots(out: Path, proc: subprocess.Popen, n: int, timeout: floa
 
 def test_sigint_checkpoint_then_restart_completes_identically(tmp_path):
     args = COARSE + ["--tmax", "1.5"]
-    ref = run_cli("run", str(CASES / "breakwater.toml"), "--out", str(tmp_path / "ref"), "--quiet",
-                  "--threads", "1", *args, env={"OMP_NUM_THREADS": "1"})
-    assert ref.returncode == 0, ref.stderr
+    ref = _start(args, tmp_path / "ref")          # the uninterrupted run, on the other core
     out = tmp_path / "cut"
     proc = _start(args, out)
     _wait_for_snapshots(out, proc, 3)
@@ -131,6 +129,8 @@ def test_sigint_checkpoint_then_restart_completes_identically(tmp_path):
     again = run_cli("run", str(CASES / "breakwater.toml"), "--restart", str(ck), "--quiet", "--threads", "1",
                     *args, env={"OMP_NUM_THREADS": "1"})
     assert again.returncode == 0, again.stderr
+    _, err = ref.communicate(timeout=600)
+    assert ref.returncode == 0, err
     _assert_identical(_series(tmp_path / "ref" / "run.h5"), _series(out / "run.h5"))
 
 

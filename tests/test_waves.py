@@ -342,3 +342,19 @@ def test_irregular_bad_arguments(bad):
     args = dict(hs=0.05, tp=1.3, depth=0.266) | bad
     with pytest.raises(ValueError):
         IrregularWave(**args)
+
+
+def test_scalar_times_give_the_array_results():
+    """The time loop calls the target wave with one float per call (math instead of numpy,
+    waves._scalar): the same values as the vectorised path, to round-off."""
+    from pysph_driver.paddle import StoppedWave
+    wave = RegularWave(height=0.1, period=1.3, depth=0.266, ramp_duration=1.3, phase=0.3,
+                       second_order=True)
+    stopped = StoppedWave(wave, 2.6, 1.3)
+    t = np.linspace(-0.5, 6.0, 131)
+    for f in (wave.paddle_position, wave.paddle_velocity, stopped.paddle_velocity,
+              lambda s: wave.elevation(0.3, s), lambda s: w.ramp(s, 1.3), lambda s: w.ramp(s, 0.0)):
+        one = [f(float(s)) for s in t]
+        assert all(type(v) is float for v in one)
+        assert np.allclose(one, f(t), rtol=1e-14, atol=1e-16)
+    assert w.ramp(-0.1, 1.0) == 0.0 and w.ramp(-0.1, 0.0) == 1.0
