@@ -44,9 +44,9 @@ def _out(a: np.ndarray) -> ArrayLike:
 
 def _scalar(*values) -> bool:
     """True when every argument is a plain number.  The time loop calls the paddle and
-    target-wave functions a few times per step with one time each; with math instead of
-    numpy's 0-d arrays (a few microseconds per operation) they cost a third of what they
-    did, which was most of the Python share of a small flume run."""
+    target-wave functions a few times per step with one time each, where numpy's 0-d
+    arrays cost a few microseconds per operation; through math, ramp's share of a small
+    flume run fell from 0.75 s to 0.11 s over 3,870 steps (docs/performance.md)."""
     return all(isinstance(v, (float, int)) for v in values)
 
 
