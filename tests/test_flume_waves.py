@@ -121,7 +121,7 @@ def test_mixed_precision_train_matches_double(coarse_runs):
     the end of the train window: the train's energy over 2.6-3.9 s is within 8 % of the
     double run's (about 4 % in height; measured +2.7 %), and the 27 gauge records differ by
     less than 0.3 of their rms (measured 0.145: at H/dp = 5 round-off changes which
-    particles make the surface noise; a 2 % error in the wave speed alone would give
+    particles make the surface noise; the double record stretched in time by 2 % gives
     0.3).  (Until stop 22 this compared waves 3-6 of the 5.6 m generation flume, a run that
     cost as much as the other three; the Case1 deck in test_legacy.py checks the mixed
     dam break against SPHysics.)"""
