@@ -698,3 +698,89 @@ def second_harmonics(eta, x, dt: float, period: float, depth: float, window, t0:
                            k_free=k2, bound_amplitude=float(np.mean(np.abs(bound))),
                            free_amplitude=float(abs(f)), stokes_bound_amplitude=stokes,
                            residual=float(np.sqrt(np.mean(np.abs(z2 - fit) ** 2))) / max(rms2, 1e-300))
+
+
+# ----------------------------------------------------------------------------------
+# The paddle's measured transfer function (the absorber's calibration)
+# ----------------------------------------------------------------------------------
+@dataclass
+class PaddleResponse:
+    """The wave the paddle makes at its absorption gauge, per frequency band, relative to
+    linear theory (Biesel's progressive wave plus the near field, waves.piston_near_field).
+
+    ``response`` is complex: 1 is linear theory; |response| < 1 a weaker wave (or a gauge that
+    reads less), a negative phase a wave that lags.  ``coherence`` (0-1) is the squared
+    coherence of the measured and the predicted record in the band: near 1 the band's
+    estimate is the paddle's, well under 1 it is noise (too little wave energy there)."""
+
+    frequency: np.ndarray       # Hz, band centres
+    response: np.ndarray        # complex
+    coherence: np.ndarray
+    window: tuple[float, float]
+    gauge_offset: float
+
+    def rows(self) -> list[list[float]]:
+        """[[f, gain, phase in degrees], ...]: the case's `paddle.absorber_response`."""
+        return [[round(float(f), 4), round(float(abs(r)), 4), round(math.degrees(float(np.angle(r))), 2)]
+                for f, r in zip(self.frequency, self.response)]
+
+
+def linear_paddle_elevation(stroke, dt: float, depth: float, x: float, g: float = G) -> np.ndarray:
+    """The surface elevation at distance x in front of a piston that moves by `stroke`
+    (m, uniform samples from rest), by linear theory: i T(kd) e^{-ikx} + the near field per
+    frequency (waves.biesel_piston, waves.piston_near_field), through a zero-padded FFT so
+    that the record is the causal response to the motion from rest."""
+    from .waves import biesel_piston, piston_near_field
+    s = np.asarray(stroke, dtype=float)
+    n = 1 << int(math.ceil(math.log2(4 * s.size)))
+    f = np.fft.rfftfreq(n, dt)
+    h = np.zeros(f.size, dtype=complex)
+    fp = f[1:]
+    k = np.asarray(wavenumber(1.0 / fp, depth, g))
+    h[1:] = 1j * np.asarray(biesel_piston(k * depth)) * np.exp(-1j * k * x) + np.asarray(piston_near_field(fp, depth, x, g))
+    return np.fft.irfft(np.fft.rfft(s - s[0], n) * h, n)[: s.size]
+
+
+def paddle_response(stroke, eta_gauge, dt: float, depth: float, gauge_offset: float, band,
+                    bands: int = 8, window=None, taper: float = 1.0, g: float = G) -> PaddleResponse:
+    """The paddle's transfer function at its absorption gauge relative to linear theory.
+
+    stroke, eta_gauge: uniform records (dt) of the paddle's displacement and of its moving
+    gauge, from rest, before any reflected wave comes back to the gauge (a generation run).
+    The linear record for the measured motion (:func:`linear_paddle_elevation`) and the
+    measured one are tapered alike over the last `taper` seconds of the window, transformed,
+    and compared band by band: response = sum Z_m conj(Z_l) / sum |Z_l|^2, the least-squares
+    complex gain of the band.  Physical flumes calibrate their absorbers the same way
+    (Schaffer & Klopman 2000, Sec. 5)."""
+    s, e = _record("stroke", stroke, 1), _record("eta_gauge", eta_gauge, 1)
+    if s.size != e.size:
+        raise ValueError("stroke and eta_gauge need the same length")
+    dt = _check_pos("dt", dt)
+    lo, hi = (float(v) for v in band)
+    if not 0.0 < lo < hi:
+        raise ValueError("band needs 0 < f_low < f_high")
+    if bands < 1:
+        raise ValueError("bands must be >= 1")
+    lin = linear_paddle_elevation(s, dt, depth, gauge_offset, g)
+    t = dt * np.arange(s.size)
+    w0, w1 = _window(window) or (0.0, float(t[-1]))
+    keep = (t >= w0) & (t <= w1)
+    if keep.sum() < 16:
+        raise ValueError(f"the window {w0:g}-{w1:g} s holds fewer than 16 samples")
+    m, l = e[keep] - np.mean(e[keep]), lin[keep] - np.mean(lin[keep])
+    w = np.ones(m.size)
+    nt = min(m.size // 2, int(round(taper / dt)))
+    if nt > 0:
+        w[-nt:] = 0.5 * (1.0 + np.cos(np.pi * np.arange(nt) / nt))
+    n = 1 << int(math.ceil(math.log2(4 * m.size)))
+    f = np.fft.rfftfreq(n, dt)
+    zm, zl = np.fft.rfft(m * w, n), np.fft.rfft(l * w, n)
+    edges = np.linspace(lo, hi, bands + 1)
+    centres, resp, coh = [], [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = (f >= a) & (f < b)
+        cross, pl, pm = np.sum(zm[sel] * np.conj(zl[sel])), np.sum(np.abs(zl[sel]) ** 2), np.sum(np.abs(zm[sel]) ** 2)
+        centres.append(0.5 * (a + b))
+        resp.append(cross / pl if pl > 0 else np.nan)
+        coh.append(abs(cross) ** 2 / (pl * pm) if pl > 0 and pm > 0 else 0.0)
+    return PaddleResponse(np.asarray(centres), np.asarray(resp), np.asarray(coh), (w0, w1), float(gauge_offset))

@@ -205,6 +205,9 @@ class Paddle:
                               "over absorber_band; it sets its own delay)", choices=ABSORBER_GAINS)
     absorber_band: list = spec(factory=list, unit="Hz", doc="dispersive: the frequencies [f_low, f_high] the absorber's "
                                "filter is fitted over (default: 0.5-1.5 times the wave's (peak) frequency)")
+    absorber_response: list = spec(factory=list, doc="dispersive: the paddle's measured wave at its gauge relative to "
+                                   "linear theory, [[f (Hz), gain, phase (deg)], ...] with f increasing (from "
+                                   "pysph-driver paddle-response); the filter is fitted to this paddle's loop")
     flap_hinge_depth: float = spec(0.0, unit="m", doc="flap: hinge distance below the bed", ge=0.0)
     motion_file: str = spec("", doc="prescribed: file with columns time, x, u")
     strokes: list = spec(factory=list, unit="m",
@@ -499,9 +502,20 @@ def _check_absorber(pa: Paddle, src: str) -> None:
         pa.absorber_band = _numbers(pa.absorber_band, 2, "paddle.absorber_band", src)
         if not 0.0 < pa.absorber_band[0] < pa.absorber_band[1]:
             raise InputError("the band needs 0 < f_low < f_high (Hz)", src, key="paddle.absorber_band")
+    if pa.absorber_response:
+        if not isinstance(pa.absorber_response, list):
+            raise InputError("must be an array of [f, gain, phase] rows", src, key="paddle.absorber_response")
+        rows = [_numbers(r, 3, f"paddle.absorber_response[{i}]", src) for i, r in enumerate(pa.absorber_response)]
+        if any(b[0] <= a[0] for a, b in zip(rows[:-1], rows[1:])) or rows[0][0] <= 0.0:
+            raise InputError("the frequencies must be positive and increasing", src, key="paddle.absorber_response")
+        if any(not 0.0 < r[1] <= 10.0 or abs(r[2]) > 180.0 for r in rows):
+            raise InputError("each gain must be in (0, 10] and each phase within +-180 degrees", src,
+                             key="paddle.absorber_response")
+        pa.absorber_response = rows
     if pa.absorber_gain == "long_wave":
-        if pa.absorber_band:
-            raise InputError('only used with paddle.absorber_gain = "dispersive"', src, key="paddle.absorber_band")
+        for key in ("absorber_band", "absorber_response"):
+            if getattr(pa, key):
+                raise InputError('only used with paddle.absorber_gain = "dispersive"', src, key=f"paddle.{key}")
         return
     if pa.control != "absorbing" or pa.type != "piston" or pa.strokes:
         raise InputError('only for a piston with control = "absorbing"', src, key="paddle.absorber_gain")

@@ -124,6 +124,16 @@ def _build_parser() -> argparse.ArgumentParser:
     k.add_argument("--periods", type=int, default=1, help="repeat periods in the window (default 1)")
     k.add_argument("--max-gain", type=float, default=2.0, help="gains are clipped to [1/G, G] (default 2)")
 
+    r = sub.add_parser("paddle-response", help="the paddle's wave at its absorption gauge against linear theory, "
+                       "per band, from a generation run (the absorber's calibration: paddle.absorber_response)")
+    r.add_argument("run", help="run.h5 (or its directory) of a piston run, read before any reflection comes back")
+    r.add_argument("--band", nargs=2, type=_positive_float, metavar=("F0", "F1"),
+                   help="frequencies (Hz; default 0.5-1.5 times the wave's (peak) frequency)")
+    r.add_argument("--bands", type=_positive_int, default=8, help="bands over it (default 8)")
+    r.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"),
+                   help="window (s; default: from 0 until the first reflection from the flume's end could "
+                        "be back at the gauge, at the long-wave speed)")
+
     v = sub.add_parser("export-vtk", help="write the particle snapshots as VTK (.vtu + .pvd) for ParaView",
                        description="One .vtu per snapshot (points (x, 0, z); velocity, pressure, density, "
                                    "kind as point data) and a .pvd time series to open in ParaView.")
@@ -349,6 +359,68 @@ def _cmd_calibrate(args) -> int:
     return EXIT_OK
 
 
+def _first_reflector(case) -> float:
+    """x of the nearest thing in front of the paddle that reflects waves."""
+    fl, x0 = case.flume, case.paddle.x
+    xs = [fl.bed[-1][0]] + [w.x for w in fl.walls if w.x > x0]
+    xs += [min(p[0] for p in ob.points) for ob in fl.obstacles if min(p[0] for p in ob.points) > x0]
+    slope0 = None
+    for (xa, za), (xb, zb) in zip(fl.bed[:-1], fl.bed[1:]):
+        if xb <= x0:
+            continue
+        slope = (zb - za) / (xb - xa)
+        if slope0 is None:
+            slope0 = slope
+        elif abs(slope - slope0) > 1e-9:
+            xs.append(xa)
+            break
+    return min(xs)
+
+
+def _cmd_paddle_response(args) -> int:
+    import math
+    import numpy as np
+    from .analysis import paddle_response
+    from .case import bed_height
+    from .output import RunFile
+    run = _existing_run(args.run)
+    with RunFile(run) as rf:
+        case = rf.case()
+        if case.paddle.type != "piston":
+            raise InputError("the paddle response needs a piston run", str(run), key="paddle.type")
+        p = rf.series("paddle")
+    pa, dt = case.paddle, case.time.probe_interval
+    depth = case.water.still_water_depth - bed_height(case.flume.bed, pa.x)
+    offset = pa.gauge_offset * case.particles.dp
+    f0 = 1.0 / (case.wave.tp if case.wave.type == "irregular" else case.wave.period)
+    band = args.band or (0.5 * f0, 1.5 * f0)
+    t, eta = np.asarray(p["time"]), np.asarray(p["eta_measured"])
+    ok = np.isfinite(eta)
+    if ok.sum() < 16:
+        raise InputError("the paddle's gauge has no readings", str(run))
+    # the first reflection back at the gauge, from the nearest of the bed's first change of slope,
+    # a wall, an obstacle and the end, at the long-wave speed (the fastest)
+    back = (2.0 * (_first_reflector(case) - pa.x) - offset) / math.sqrt(case.physics.g * depth)
+    window = tuple(args.window) if args.window else (0.0, min(back, float(t[-1])))
+    tu = dt * np.arange(int(math.floor(min(window[1], t[-1]) / dt)) + 1)
+    try:
+        r = paddle_response(np.interp(tu, t, p["x"]), np.interp(tu, t[ok], eta[ok]), dt, depth, offset,
+                            band, args.bands, window, g=case.physics.g)
+    except ValueError as e:
+        raise InputError(str(e), str(run)) from None
+    print(f"# the paddle's wave at its gauge ({offset:g} m) against linear theory (Biesel + near field), "
+          f"{r.window[0]:g}-{r.window[1]:g} s of {run}")
+    print(f"# {'f (Hz)':>8} {'gain':>7} {'phase':>7} {'coherence':>9}")
+    for (f, gain, ph), c in zip(r.rows(), r.coherence):
+        print(f"# {f:8.3f} {gain:7.3f} {ph:7.1f} {c:9.3f}")
+    good = [row for row, c in zip(r.rows(), r.coherence) if c >= 0.9]
+    if len(good) < len(r.rows()):
+        print(f"# {len(r.rows()) - len(good)} band(s) with coherence under 0.9 left out")
+    print("[paddle]\nabsorber_gain = \"dispersive\"")
+    print("absorber_response = [" + ", ".join(f"[{f:g}, {g:g}, {ph:g}]" for f, g, ph in good) + "]")
+    return EXIT_OK
+
+
 def _cmd_export_vtk(args) -> int:
     from .vtk_export import export_vtk
     files, pvd = export_vtk(args.run, args.dir, prefix=args.prefix, every=args.every,
@@ -402,7 +474,7 @@ def _cmd_bench(args) -> int:
 HANDLERS = {"run": _cmd_run, "export-csv": _cmd_export_csv, "convert": _cmd_convert,
             "compare": _cmd_compare, "analyse": _cmd_analyse, "bench": _cmd_bench,
             "overtopping": _cmd_overtopping,
-            "calibrate": _cmd_calibrate,
+            "calibrate": _cmd_calibrate, "paddle-response": _cmd_paddle_response,
             "export-vtk": _cmd_export_vtk, "animate": _cmd_animate, "sweep": _cmd_sweep}
 
 

@@ -336,7 +336,8 @@ class Gate:
         pass
 
 
-def absorber_reflection(response, f, depth: float, gauge_offset: float, g: float = waves.G):
+def absorber_reflection(response, f, depth: float, gauge_offset: float, g: float = waves.G,
+                        paddle_response=1.0, near_field: bool = False):
     """Linear reflection coefficient of an absorbing piston whose correction is
     U_R = sqrt(g/d) H(f) eta_R, eta_R read `gauge_offset` in front of the paddle.
 
@@ -344,12 +345,23 @@ def absorber_reflection(response, f, depth: float, gauge_offset: float, g: float
     wave its correction makes (T = H/S of Biesel's piston).  The gauge reads the arriving wave
     R e^{ikD} and the one leaving (R + A) e^{-ikD}.  With K = T sqrt(g/d) H / w the loop
     gives (R + A) / R = (1 - K e^{ikD}) / (1 + K e^{-ikD}): the absorption is exact when
-    K = e^{-ikD}, i.e. the gain w / T(kd) (Schaffer & Klopman 2000) and the delay D / c."""
+    K = e^{-ikD}, i.e. the gain w / T(kd) (Schaffer & Klopman 2000) and the delay D / c.
+
+    `near_field`: the gauge also reads the paddle's local wave, E X (waves.piston_near_field,
+    in phase with the displacement X).  `paddle_response` rho (complex, per f): the wave of the
+    paddle as its gauge reads it, relative to that theory (analysis.paddle_response).  Then,
+    with s = sqrt(g/d) and P = rho (i T e^{-ikD} + E), the loop gives
+    (R + A) / R = 1 - 2 s H rho i T cos(kD) / (i w + s H P); with rho = 1 and E = 0 it is the
+    expression above."""
     f = np.asarray(f, dtype=float)
     k = np.asarray(waves.wavenumber(1.0 / f, depth, g))
     om = 2.0 * np.pi * f
-    K = waves.biesel_piston(k * depth) * math.sqrt(g / depth) * np.asarray(response) / om
-    return np.abs(1.0 - K * np.exp(1j * k * gauge_offset)) / np.abs(1.0 + K * np.exp(-1j * k * gauge_offset))
+    T = np.asarray(waves.biesel_piston(k * depth))
+    s = math.sqrt(g / depth)
+    E = np.asarray(waves.piston_near_field(f, depth, gauge_offset, g)) if near_field else 0.0
+    H, rho = np.asarray(response), np.asarray(paddle_response)
+    P = rho * (1j * T * np.exp(-1j * k * gauge_offset) + E)
+    return np.abs(1.0 - 2.0 * s * H * rho * 1j * T * np.cos(k * gauge_offset) / (1j * om + s * H * P))
 
 
 def shelf_response(f, level: float, pole: float, delay: float):
@@ -368,7 +380,8 @@ class DispersiveFit:
     kr_long_wave: float   # the same with the long-wave gain and the delay D / sqrt(g d)
 
 
-def fit_dispersive_absorber(depth: float, gauge_offset: float, band, g: float = waves.G) -> DispersiveFit:
+def fit_dispersive_absorber(depth: float, gauge_offset: float, band, g: float = waves.G,
+                            paddle_response=None) -> DispersiveFit:
     """A causal filter H(s) e^{-s tau}, H(s) = a + (1 - a) / (1 + s / w_p), that brings the
     long-wave correction eta_R sqrt(g/d) to the exact one over the band.
 
@@ -377,29 +390,42 @@ def fit_dispersive_absorber(depth: float, gauge_offset: float, band, g: float = 
     kd = 1.5, with no phase to go with it), so, as Schaffer & Klopman (2000) fit theirs, the
     filter is fitted in the band: the three parameters minimise the rms of the reflection
     over 40 frequencies of the band (grid search, refined twice).  H(0) = 1 keeps the
-    long-wave behaviour for slow motions; at high frequency the gain tends to a < 1."""
+    long-wave behaviour for slow motions; at high frequency the gain tends to a < 1.
+
+    `paddle_response`: [[f, gain, phase in degrees], ...], the paddle's wave at its gauge
+    measured relative to linear theory (analysis.paddle_response; the case's
+    `paddle.absorber_response`).  The filter is then fitted to the loop of that paddle, with
+    the gauge's near field (:func:`absorber_reflection`), as a physical flume's absorber is
+    fitted to its measured transfer function; gain and phase are interpolated linearly in f
+    and held at the end values outside the table."""
     f_lo, f_hi = float(band[0]), float(band[1])
     f = np.linspace(f_lo, f_hi, 40)
+    rho, near = 1.0, paddle_response is not None
+    if near:
+        tab = np.asarray(paddle_response, dtype=float)
+        rho = np.interp(f, tab[:, 0], tab[:, 1]) * np.exp(1j * np.radians(np.interp(f, tab[:, 0], tab[:, 2])))
     c0 = math.sqrt(g * depth)
     tau0 = gauge_offset / c0
     # search ranges: the level, the pole (log) and the delay, refined around the best point
-    lv, lp, td = np.linspace(0.3, 1.0, 36), np.linspace(math.log(0.05 * f_lo), math.log(20 * f_hi), 50), \
-        np.linspace(0.0, 3.0 * tau0, 31)
+    # a measured paddle that lags may need a phase lead: a high shelf, a > 1
+    a_max = 2.0 if near else 1.0
+    lv, lp, td = np.linspace(0.3, a_max, 36), \
+        np.linspace(math.log(0.05 * f_lo), math.log(20 * f_hi), 50), np.linspace(0.0, 3.0 * tau0, 31)
     best = None
     for _ in range(3):
         # (level, pole, delay, f): the wavenumbers only for the band's frequencies (last axis)
         rms = np.stack([np.sqrt(np.mean(absorber_reflection(
             shelf_response(f, a, np.exp(lp)[:, None, None] * 2 * np.pi, td[None, :, None]),
-            f, depth, gauge_offset, g) ** 2, axis=-1)) for a in lv])
+            f, depth, gauge_offset, g, rho, near) ** 2, axis=-1)) for a in lv])
         i, j, m = np.unravel_index(np.argmin(rms), rms.shape)
         best = (lv[i], math.exp(lp[j]) * 2 * math.pi, td[m])
         dl, dlp, dt = lv[1] - lv[0], lp[1] - lp[0], td[1] - td[0]
-        lv = np.clip(np.linspace(lv[i] - dl, lv[i] + dl, 21), 0.05, 1.0)
+        lv = np.clip(np.linspace(lv[i] - dl, lv[i] + dl, 21), 0.05, a_max)
         lp = np.linspace(lp[j] - dlp, lp[j] + dlp, 21)
         td = np.clip(np.linspace(td[m] - dt, td[m] + dt, 21), 0.0, None)
     level, pole, delay = (float(v) for v in best)
-    kr = absorber_reflection(shelf_response(f, level, pole, delay), f, depth, gauge_offset, g)
-    kr0 = absorber_reflection(np.exp(-2j * np.pi * f * tau0), f, depth, gauge_offset, g)
+    kr = absorber_reflection(shelf_response(f, level, pole, delay), f, depth, gauge_offset, g, rho, near)
+    kr0 = absorber_reflection(np.exp(-2j * np.pi * f * tau0), f, depth, gauge_offset, g, rho, near)
     return DispersiveFit(level, pole, delay, (f_lo, f_hi), float(np.max(kr)), float(np.max(kr0)))
 
 

@@ -49,9 +49,10 @@ def _dispersive_absorber(case: Case, depth: float, offset: float) -> dict:
         return {}
     f0 = 1.0 / (case.wave.tp if case.wave.type == "irregular" else case.wave.period)
     band = pa.absorber_band or [0.5 * f0, 1.5 * f0]
-    fit = pad.fit_dispersive_absorber(depth, offset, band, case.physics.g)
-    log.info("dispersive absorber over %.3g-%.3g Hz: a = %.3f, pole %.3f Hz, delay %.4f s; linear reflection "
-             "at most %.2f %% (long-wave gain with the gauge delay: %.2f %%)", band[0], band[1], fit.level,
+    fit = pad.fit_dispersive_absorber(depth, offset, band, case.physics.g, pa.absorber_response or None)
+    log.info("dispersive absorber%s over %.3g-%.3g Hz: a = %.3f, pole %.3f Hz, delay %.4f s; linear reflection "
+             "at most %.2f %% (long-wave gain with the gauge delay: %.2f %%)",
+             " fitted to the measured paddle response" if pa.absorber_response else "", band[0], band[1], fit.level,
              fit.pole / (2 * math.pi), fit.delay, 100 * fit.kr_max, 100 * fit.kr_long_wave)
     return {"shelf_level": fit.level, "shelf_pole": fit.pole, "delay": fit.delay}
 

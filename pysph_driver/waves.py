@@ -163,6 +163,35 @@ def biesel_piston(kd: ArrayLike) -> ArrayLike:
     return _out(2.0 * np.tanh(y) / (1.0 + _two_y_over_sinh_two_y(y)))
 
 
+def piston_near_field(frequency: ArrayLike, depth: float, x: float, g: float = G, modes: int = 60) -> ArrayLike:
+    """The piston's local (evanescent) wave at distance x, per unit stroke amplitude.
+
+    A piston of displacement X e^{iwt} makes, beside the progressive wave i T(kd) X e^{i(wt - kx)}
+    (in phase with its velocity), the standing modes of w^2 = -g k_n tan(k_n d),
+    k_n d in ((n - 1/2) pi, n pi), with surface elevation X C_n e^{-k_n x} in phase with its
+    displacement, C_n = 4 sin^2(k_n d) / (2 k_n d + sin 2 k_n d) (Havelock 1929; Dean &
+    Dalrymple 1991, Sec. 6.3).  Returns sum_n C_n e^{-k_n x}: a gauge a few particle spacings
+    from the paddle reads it, a few per cent of the progressive wave near the peak
+    frequency of the validation flume and more at higher frequencies."""
+    g = _check_g(g)
+    f = _positive("frequency", frequency)
+    d = float(_positive("depth", depth))
+    nu = (2.0 * np.pi * f[..., None]) ** 2 * d / g          # w^2 d / g
+    npi = np.pi * np.arange(1, modes + 1)
+    # q = n pi - e with (n pi - e) tan e = nu, e in (0, pi/2): Newton from e = atan(nu / (n pi - pi/4)),
+    # on the residual (n pi - e) sin e - nu cos e, which is increasing over the bracket
+    e = np.arctan(nu / (npi - 0.25 * np.pi))
+    for _ in range(30):
+        r = (npi - e) * np.sin(e) - nu * np.cos(e)
+        step = r / ((npi - e) * np.cos(e) + (nu - 1.0) * np.sin(e))
+        e = np.clip(e - step, 1e-15, 0.5 * np.pi - 1e-15)
+        if np.max(np.abs(step)) < 1e-14:
+            break
+    q = npi - e
+    c = 4.0 * np.sin(q) ** 2 / (2.0 * q + np.sin(2.0 * q))
+    return _out(np.sum(c * np.exp(-q * float(x) / d), axis=-1))
+
+
 def biesel_flap(kd: ArrayLike, hinge_depth_below_bed: float = 0.0,
                 depth: float | None = None) -> ArrayLike:
     """Flap (and piston-flap) transfer function H/S, S = stroke at the still-water level.

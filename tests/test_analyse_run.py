@@ -64,3 +64,39 @@ def test_analysis_numbers_are_finite_and_sane(runs):
     assert abs(a.paddle["mean_x"]) < 0.1
     if a.mf is not None:
         assert 0.0 <= a.mf.Kr < 1.5
+
+
+def test_paddle_response_of_the_plain_piston(runs):
+    """`pysph-driver paddle-response` on the plain-piston run, in the band of its 1.3 s wave:
+    the printed gain and phase are the wave at the paddle's gauge over the stroke, against
+    Biesel plus the near field, as a harmonic fit over the run's last period (after the
+    2.6 s ramp, before the first reflection from 3.62 m is back) gives them; the printed row
+    is a valid paddle.absorber_response."""
+    import numpy as np
+    from pysph_driver import paddle as pad, waves
+    from pysph_driver.case import case_from_text
+    from pysph_driver.output import RunFile
+    res = run_cli("paddle-response", str(runs["none"]), "--band", "0.7", "0.84", "--bands", "1")
+    assert res.returncode == 0, res.stderr
+    rows = [line.split() for line in res.stdout.splitlines() if line.startswith("#") and len(line.split()) == 5]
+    _, f, gain, phase, coherence = rows[-1]
+    assert float(coherence) > 0.95
+    with RunFile(runs["none"]) as rf:
+        p, case = rf.series("paddle"), rf.case()
+    d, D, T = case.water.still_water_depth, case.paddle.gauge_offset * case.particles.dp, case.wave.period
+    t1 = min((2 * 3.62 - D) / math.sqrt(9.81 * d), float(p["time"][-1]))
+    tu = np.arange(t1 - T, t1, 0.01)
+    om = 2 * math.pi / T
+    fit = lambda y: 2 * np.mean(np.interp(tu, p["time"], y) * np.exp(-1j * om * tu))
+    k = float(waves.wavenumber(T, d))
+    lin = 1j * float(waves.biesel_piston(k * d)) * np.exp(-1j * k * D) + float(waves.piston_near_field(1 / T, d, D))
+    rho = fit(np.nan_to_num(p["eta_measured"])) / fit(p["x"]) / lin
+    assert float(gain) == pytest.approx(abs(rho), abs=0.05)
+    assert float(phase) == pytest.approx(math.degrees(np.angle(rho)), abs=5.0)
+    assert 0.5 < float(gain) < 1.2
+    line = next(line for line in res.stdout.splitlines() if line.startswith("absorber_response"))
+    text = (CASES / "breakwater.toml").read_text().replace('type = "piston"',
+                                                            'type = "piston"\nabsorber_gain = "dispersive"\n' + line)
+    case = case_from_text(text, "r.toml")
+    assert case.paddle.absorber_response[0][0] == pytest.approx(float(f))
+    assert pad.fit_dispersive_absorber(d, D, (0.5 / T, 1.5 / T), paddle_response=case.paddle.absorber_response).kr_max < 0.2

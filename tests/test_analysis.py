@@ -388,3 +388,29 @@ def test_mansard_funke_floor_from_the_residual(x):
     assert s.Hm0_noise == pytest.approx(expected, rel=0.1)
     clean = mansard_funke(regular_records(x, 80 * 130, noise=0.0), x, DT, D)
     assert clean.Hm0_noise < 1e-6 * H
+
+
+def test_paddle_response_recovers_a_lagging_weaker_paddle():
+    """A gauge 0.05 m from a piston that makes 0.9 of linear theory's wave 12 degrees late
+    (a synthetic record built component by component, not through the FFT the analysis
+    uses): the band estimates give 0.9 and -12 degrees; an exact paddle gives 1 and 0."""
+    from pysph_driver import analysis, waves
+    d, x, dt = 0.266, 0.05, 0.01
+    rng = np.random.default_rng(4)
+    t = dt * np.arange(int(24.0 / dt))
+    ramp = np.minimum(1.0, t / 4.0) ** 2 * (3.0 - 2.0 * np.minimum(1.0, t / 4.0))
+    fs = np.linspace(0.45, 1.25, 33)
+    amp, ph = 2e-3 * rng.uniform(0.5, 1.0, fs.size), rng.uniform(0, 2 * np.pi, fs.size)
+    k = np.asarray(waves.wavenumber(1.0 / fs, d))
+    P = 1j * np.asarray(waves.biesel_piston(k * d)) * np.exp(-1j * k * x) + np.asarray(waves.piston_near_field(fs, d, x))
+    stroke = ramp * np.sum(amp[:, None] * np.sin(2 * np.pi * fs[:, None] * t + ph[:, None]), axis=0)
+    for rho in (1.0, 0.9 * np.exp(-1j * np.radians(12.0))):
+        eta = ramp * np.sum(np.imag(rho * P[:, None] * amp[:, None]
+                                    * np.exp(1j * (2 * np.pi * fs[:, None] * t + ph[:, None]))), axis=0)
+        r = analysis.paddle_response(stroke, eta, dt, d, x, (0.5, 1.2), bands=7, window=(4.0, 24.0))
+        assert np.all(r.coherence > 0.99)
+        assert np.abs(r.response) == pytest.approx(np.full(7, abs(rho)), abs=0.01)
+        assert np.degrees(np.angle(r.response)) == pytest.approx(np.full(7, np.degrees(np.angle(rho))), abs=0.5)
+    assert r.rows()[0][1:] == [round(float(abs(r.response[0])), 4), round(float(np.degrees(np.angle(r.response[0]))), 2)]
+    with pytest.raises(ValueError, match="band"):
+        analysis.paddle_response(stroke, eta, dt, d, x, (1.2, 0.5))

@@ -86,7 +86,12 @@ def test_mixed_precision_refused(tmp_path, keys, text):
     ('absorber_band = [0.4, 1.2]', "paddle.absorber_band", "dispersive"),
     ('absorber_gain = "dispersive"\nabsorber_band = [1.2, 0.4]', "paddle.absorber_band", "f_low < f_high"),
     ('absorber_gain = "dispersive"\nabsorber_delay = true', "paddle.absorber_delay", "its own delay"),
-    ('absorber_gain = "dispersive"\ncontrol = "none"', "paddle.absorber_gain", "absorbing")])
+    ('absorber_gain = "dispersive"\ncontrol = "none"', "paddle.absorber_gain", "absorbing"),
+    ('absorber_response = [[0.5, 0.9, -5.0]]', "paddle.absorber_response", "dispersive"),
+    ('absorber_gain = "dispersive"\nabsorber_response = [[0.9, 0.9, -5.0], [0.5, 0.9, -5.0]]',
+     "paddle.absorber_response", "increasing"),
+    ('absorber_gain = "dispersive"\nabsorber_response = [[0.5, 0.9]]', "paddle.absorber_response[0]", "3 numbers"),
+    ('absorber_gain = "dispersive"\nabsorber_response = [[0.5, 0.0, -5.0]]', "paddle.absorber_response", "gain")])
 def test_dispersive_absorber_options_refused(tmp_path, paddle, key, text):
     src = (CASES / "breakwater.toml").read_text().replace('control = "absorbing"', "")
     if "control" not in paddle:

@@ -164,13 +164,17 @@ def test_absorber_delay_makes_long_wave_absorption_exact():
 
 
 def _dispersive_absorption(ctl, f: float, gauge: float, d: float = 0.266, dt: float = 1e-3,
-                           t_end: float = 30.0) -> float:
+                           t_end: float = 30.0, rho: complex = 1.0, near: float = 0.0) -> float:
     """Outgoing / incoming amplitude at an absorbing piston in linear theory for one
     frequency: the paddle sends back a_out = a_in + (T/w) B(U) (T = H/S of Biesel's piston,
     the wave its velocity U makes at w), and the gauge reads a_in(t + D/c) + a_out(t - D/c)
     with the wave's own celerity c = w/k.  B is a band-pass of gain 1 and phase 0 at w
     (w_B'' + (w/Q) w_B' + w^2 w_B = U, B = (w/Q) w_B'): one frequency's generation does not
-    hold for the start-up's other frequencies, which a gain above 1 would otherwise ring up."""
+    hold for the start-up's other frequencies, which a gain above 1 would otherwise ring up.
+
+    `rho`, `near`: a paddle whose wave is rho times linear theory's, at the gauge and away
+    from it, and a gauge that also reads the near field rho E X.  At w the band-pass's state
+    gives the quadrature, i B = -(w^2 / Q) w_B, and i X = U / w."""
     om = 2 * math.pi * f
     k = float(waves.wavenumber(1.0 / f, d))
     c = om / k
@@ -186,8 +190,10 @@ def _dispersive_absorption(ctl, f: float, gauge: float, d: float = 0.266, dt: fl
         t = (i + 1) * dt
         pb += dt * (ctl.u - om / q * pb - om * om * wb)        # semi-implicit Euler
         wb += dt * pb
-        a_out[i + 1] = math.sin(om * t) + gain * om / q * pb
-        ctl.observe(t, math.sin(om * (t + gauge / c)) + (a_out[i + 1 - lag] if i + 1 >= lag else 0.0))
+        b = om / q * pb
+        a_out[i + 1] = math.sin(om * t) + gain * (rho.real * b - rho.imag * om * om / q * wb)
+        local = near * (rho.real * ctl.x + rho.imag * ctl.u / om)
+        ctl.observe(t, math.sin(om * (t + gauge / c)) + (a_out[i + 1 - lag] if i + 1 >= lag else 0.0) + local)
     periods = int(0.5 * t_end * f)
     i0 = n - int(round(periods / f / dt))
     tt = dt * np.arange(i0, n + 1)
@@ -216,6 +222,36 @@ def test_dispersive_absorber_follows_biesel():
         assert expect_lw > 0.05 and expect < 0.03
         assert _dispersive_absorption(long_wave, f, gauge, d) == pytest.approx(expect_lw, abs=0.004)
         assert _dispersive_absorption(shelf, f, gauge, d) == pytest.approx(expect, abs=0.004)
+
+
+def test_dispersive_absorber_fitted_to_a_measured_paddle():
+    """`paddle.absorber_response`: against a paddle that makes 0.92-0.88 of linear theory's wave
+    10-15 degrees late, read with the gauge's near field, the long-wave gain with the gauge
+    delay and the filter fitted to Biesel reflect 5-10 %; the filter fitted to the measured
+    response brings it under 4.5 % over the band, and the time-domain loop gives what the
+    formula says."""
+    d, gauge, tp = 0.266, 0.05, 1.3
+    c0 = math.sqrt(9.81 * d)
+    table = [[0.4, 0.95, -5.0], [0.8, 0.92, -10.0], [1.2, 0.88, -15.0]]
+    fit = pad.fit_dispersive_absorber(d, gauge, (0.5 / tp, 1.5 / tp), paddle_response=table)
+    biesel = pad.fit_dispersive_absorber(d, gauge, (0.5 / tp, 1.5 / tp))
+    assert fit.kr_max < 0.045 and fit.level > biesel.level       # less of Biesel's high-frequency cut
+    tab = np.asarray(table)
+    for f in (0.77, 0.94):
+        rho = complex(np.interp(f, tab[:, 0], tab[:, 1]) * np.exp(1j * np.radians(np.interp(f, tab[:, 0], tab[:, 2]))))
+        near = float(waves.piston_near_field(f, d, gauge))
+        expect = {name: float(pad.absorber_reflection(h, f, d, gauge, 9.81, rho, True)) for name, h in (
+            ("delay", np.exp(-2j * math.pi * f * gauge / c0)),
+            ("biesel", pad.shelf_response(f, biesel.level, biesel.pole, biesel.delay)),
+            ("fitted", pad.shelf_response(f, fit.level, fit.pole, fit.delay)))}
+        assert expect["delay"] > 0.06 and expect["biesel"] > 0.09 and expect["fitted"] < 0.02
+        for name, ctl in (("delay", pad.AbsorbingPiston(x_rest=0.0, gauge_offset=gauge, wave=_Still(), depth=d,
+                                                        delay=gauge / c0)),
+                          ("fitted", pad.AbsorbingPiston(x_rest=0.0, gauge_offset=gauge, wave=_Still(), depth=d,
+                                                         delay=fit.delay, shelf_level=fit.level,
+                                                         shelf_pole=fit.pole))):
+            got = _dispersive_absorption(ctl, f, gauge, d, rho=rho, near=near)
+            assert got == pytest.approx(expect[name], abs=0.004), (name, f, got, expect[name])
 
 
 def test_dispersive_absorber_filter_on_uneven_steps():

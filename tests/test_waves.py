@@ -114,6 +114,37 @@ def test_biesel_flap_matches_wavemaker_integral():
     assert biesel_flap(kd, l, depth=h) == pytest.approx(expected, rel=1e-8)
 
 
+def test_piston_near_field_rebuilds_the_uniform_paddle_velocity():
+    """Havelock's modes fitted by least squares, not by their orthogonality: the velocity
+    profile b_0 cosh k(z+d) + sum b_n cos k_n(z+d) that matches the piston's uniform U at
+    x = 0 gives, through eta = -(i w / g) phi, the progressive wave T(kd) (Biesel) and the
+    near field that waves.piston_near_field sums, at the paddle and 0.05 m from it."""
+    d, f, g = 0.266, 0.9, G
+    om = 2 * np.pi * f
+    k = float(wavenumber(1.0 / f, d))
+    nu = om * om * d / g
+    q = []
+    for n in range(1, 41):                      # k_n d: q tan q = -nu, by bisection here too
+        lo, hi = (n - 0.5) * np.pi + 1e-12, n * np.pi - 1e-12
+        for _ in range(80):
+            m = 0.5 * (lo + hi)
+            lo, hi = (lo, m) if (m * np.tan(m) + nu) > 0 else (m, hi)
+        q.append(0.5 * (lo + hi))
+    kn = np.asarray(q) / d
+    z = np.linspace(-d, 0.0, 801)
+    A = np.column_stack([np.cosh(k * (z + d))] + [np.cos(c * (z + d)) for c in kn])
+    b = np.linalg.lstsq(A, np.ones_like(z), rcond=None)[0]       # u(0, z) = 1 (per unit U)
+    # phi_0 = b_0 cosh k(z+d) e^{-ikx} / (-ik), phi_n = b_n cos k_n(z+d) e^{-k_n x} / (-k_n); U = i w X
+    for x in (0.0, 0.05):
+        prog = -(1j * om / g) * (1j * om) * b[0] * np.cosh(k * d) * np.exp(-1j * k * x) / (-1j * k)
+        near = -(1j * om / g) * (1j * om) * np.sum(b[1:] * np.cos(kn * d) * np.exp(-kn * x) / (-kn))
+        assert abs(prog) == pytest.approx(float(biesel_piston(k * d)), rel=2e-3)
+        assert np.angle(prog * np.exp(1j * k * x)) == pytest.approx(np.pi / 2, abs=1e-3)   # with the velocity
+        assert near.real == pytest.approx(w.piston_near_field(f, d, x, modes=40), rel=1e-3)
+        assert abs(near.imag) < 1e-3 * abs(near.real) + 1e-6
+    assert 0.03 < w.piston_near_field(f, d, 0.05) < 0.05                  # 4 % of T = 1.06 here
+
+
 def test_biesel_flap_bad_arguments():
     with pytest.raises(ValueError, match="depth"):
         biesel_flap(0.9, hinge_depth_below_bed=0.2)
