@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from pysph_driver.analysis import harmonic_amplitudes  # noqa: E402
 from pysph_driver.output import RunFile  # noqa: E402
 from pysph_driver import waves  # noqa: E402
 run=sys.argv[1]; w0,w1=float(sys.argv[2]),float(sys.argv[3]); T=1.0
@@ -23,7 +24,7 @@ with RunFile(run) as rf:
 d=case.water.still_water_depth; D=case.paddle.gauge_offset*case.particles.dp
 om=2*math.pi/T; k=float(waves.wavenumber(T,d)); Tb=float(waves.biesel_piston(k*d)); E=float(waves.piston_near_field(1/T,d,D))
 dt=0.01; n=int(round((w1-w0)/dt)); tu=w0+dt*np.arange(n)
-amp=lambda tt,yy: 2/n*np.sum(np.interp(tu,tt[np.isfinite(yy)],yy[np.isfinite(yy)])*np.exp(-1j*om*(tu-w0)))
+amp=lambda tt,yy: harmonic_amplitudes(np.interp(tu,tt[np.isfinite(yy)],yy[np.isfinite(yy)]),dt,T,(tu[0],tu[-1]),t0=tu[0],n_harmonics=1)[0,0]
 X=amp(p['time'],p['x']); Eg=amp(p['time'],p['eta_measured'])
 xs=np.array([D]+list(x)); Z=np.array([Eg]+[amp(t,e) for e in eta])
 lin=np.array([1j*Tb*np.exp(-1j*k*xx)*X for xx in xs]); lin[0]+=E*X

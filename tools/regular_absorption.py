@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from pysph_driver.analysis import mansard_funke          # noqa: E402
+from pysph_driver.analysis import harmonic_amplitudes, mansard_funke   # noqa: E402
 from pysph_driver.output import RunFile                  # noqa: E402
 
 
@@ -50,11 +50,11 @@ def reflection(run: str, period: float, window, x_range=(0.6, 1.05), dt: float =
 
 
 def _amplitudes(t, eta, rows, f: float, window, dt: float = 0.01) -> np.ndarray:
-    """Complex amplitude at f of each gauge over the window (whole periods), e^{i w (t - T0)}."""
-    n = int(round((window[1] - window[0]) / dt))
-    tu = window[0] + dt * np.arange(n)
-    return np.array([2.0 / n * np.sum(np.interp(tu, t, eta[i]) * np.exp(-2j * np.pi * f * (tu - window[0])))
-                     for i in rows])
+    """Complex amplitude at f of each gauge over the window (analysis.harmonic_amplitudes on
+    the records resampled uniformly)."""
+    tu = window[0] + dt * np.arange(int(round((window[1] - window[0]) / dt)))
+    E = np.vstack([np.interp(tu, t, eta[i]) for i in rows])
+    return harmonic_amplitudes(E, dt, 1.0 / f, (tu[0], tu[-1]), t0=tu[0], n_harmonics=1)[:, 0]
 
 
 def own_wave(run: str, period: float, window, x_range=(0.6, 1.05)) -> tuple[float, float]:
