@@ -35,6 +35,13 @@ def test_wall_flume_cases_load(validate, absorber):
     assert validate._irr_key({"dp": 0.01, "absorber_delay": True}) == "irregular_delay_dp0.01"
     assert validate._irr_key({"dp": 0.01, "absorber": absorber}).startswith(
         "irregular_" + validate.IRR_ABSORBERS[absorber][1])
+    # the kernel is a setting of the whole flume: its runs and records are named apart
+    cubic = case_from_text(validate._irregular_case(0.02, "absorbing", absorber=absorber, kernel="cubic"), "cubic")
+    assert cubic.physics.kernel == "cubic" and absorbing.physics.kernel == "quadratic"
+    assert validate._irr_name("absorbing", 0.01, "repulsive", absorber=absorber, array=True, kernel="cubic") \
+        == "irregular_wall_cubic_absorbing" + validate.IRR_ABSORBERS[absorber][0] + "_array_dp0.01"
+    assert validate._irr_key({"dp": 0.01, "absorber": absorber, "array": True, "kernel": "cubic"}) \
+        == "irregular_cubic_" + validate.IRR_ABSORBERS[absorber][1] + "array_dp0.01"
 
 
 def test_wall_flume_windows(validate):

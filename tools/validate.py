@@ -322,16 +322,28 @@ def irregular_windows() -> dict:
             "t_end": math.ceil(a1) + 0.5}
 
 
+IRR_KERNELS = ("quadratic", "cubic")   # the paper's kernel; the cubic spline follows linear dispersion (methods.md 2)
+
+
+def _kernel_tag(kernel: str) -> str:
+    """Names of the wall-flume runs and records: the quadratic-kernel ones keep their first names."""
+    return "" if kernel == "quadratic" else f"{kernel}_"
+
+
+def _kernel(r: dict) -> str:
+    return r.get("kernel", "quadratic")
+
+
 def _walls_tag(boundary: str) -> str:
     """Names of the wall-flume runs and records: the repulsive-wall ones keep their first names."""
     return "" if boundary == "repulsive" else f"{boundary}_"
 
 
 def _irr_name(control: str, dp: float, boundary: str, calibrated: bool = False, absorber: str = "long_wave",
-              array: bool = False) -> str:
+              array: bool = False, kernel: str = "quadratic") -> str:
     """Run directory of the wall flume (the absorber variant changes only the absorbing paddle)."""
     tag = IRR_ABSORBERS[absorber][0] if control == "absorbing" else ""
-    return (f"irregular_wall_{_walls_tag(boundary)}{control}{tag}{'_calibrated' if calibrated else ''}"
+    return (f"irregular_wall_{_walls_tag(boundary)}{_kernel_tag(kernel)}{control}{tag}{'_calibrated' if calibrated else ''}"
             f"{'_array' if array else ''}_dp{dp:g}")
 
 
@@ -341,12 +353,12 @@ def _walls(r: dict) -> str:
 
 def _irr_key(r: dict) -> str:
     """results.json key and figure name of a wall-flume record."""
-    return (f"irregular_{_walls_tag(_walls(r))}{IRR_ABSORBERS[_absorber(r)][1]}{'array_' if r.get('array') else ''}"
+    return (f"irregular_{_walls_tag(_walls(r))}{_kernel_tag(_kernel(r))}{IRR_ABSORBERS[_absorber(r)][1]}{'array_' if r.get('array') else ''}"
             f"dp{r['dp']:g}")
 
 
 def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive",
-                    absorber: str = "long_wave", array: bool = False) -> str:
+                    absorber: str = "long_wave", array: bool = False, kernel: str = "quadratic") -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
@@ -354,7 +366,8 @@ def _irregular_case(dp: float, control: str, gains: list | None = None, boundary
     or as the same layers held at the fluid's pressure ("extrapolated").  absorber: the
     absorbing paddle's variant, "delay" (it reads its gauge D/sqrt(g d) earlier,
     `paddle.absorber_delay`) or "dispersive" (`paddle.absorber_gain`).  array: the gauges of
-    IRR_ARRAY as well."""
+    IRR_ARRAY as well.  kernel: the paper's quadratic, or the cubic spline, whose waves follow
+    linear dispersion (docs/methods.md section 2)."""
     w = irregular_windows()
     gauges = list(IRR_ALONG) + ([x for x in IRR_ARRAY if x not in IRR_SEP] if array else [])
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
@@ -370,7 +383,7 @@ still_water_depth = {D}
 [particles]
 dp = {dp}
 [physics]
-kernel = "quadratic"
+kernel = "{kernel}"
 viscosity = "laminar_sps"
 boundary = "{boundary}"
 sound_speed_coefficient = 12.0
@@ -426,7 +439,7 @@ def _separation(run_dir: Path, window, gauges=IRR_SEP):
 
 
 def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary: str = "repulsive",
-              absorber: str = "long_wave", array: bool = False) -> dict:
+              absorber: str = "long_wave", array: bool = False, kernel: str = "quadratic") -> dict:
     """Must show 1 of issue 9 in one flume: 8 m, flat, closed by a vertical wall.
 
     Generation: the spectrum of the incident wave (Mansard & Funke) over one repeat period
@@ -439,13 +452,13 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
     w = irregular_windows()
     out: dict = {"dp": dp, "hs": IRR_HS, "tp": IRR_TP, "gauges": list(IRR_SEP), "length": IRR_LENGTH,
                  "repeat_period": IRR_REPEAT, "design": "wall flume, repeat period, stop", "boundary": boundary,
-                 "absorber": absorber, "absorber_delay": absorber == "delay", "array": array}
+                 "absorber": absorber, "absorber_delay": absorber == "delay", "array": array, "kernel": kernel}
     runs = {}
     for control in controls:             # the absorbing run first: the generation is measured on it
-        run_dir = RUNS / _irr_name(control, dp, boundary, absorber=absorber, array=array)
+        run_dir = RUNS / _irr_name(control, dp, boundary, absorber=absorber, array=array, kernel=kernel)
         case = RUNS / f"{run_dir.name}.toml"
         case.parent.mkdir(parents=True, exist_ok=True)
-        case.write_text(_irregular_case(dp, control, boundary=boundary, absorber=absorber, array=array))
+        case.write_text(_irregular_case(dp, control, boundary=boundary, absorber=absorber, array=array, kernel=kernel))
         runs[control] = (run_dir, _run(case, run_dir, [], threads))
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
@@ -532,7 +545,8 @@ def irregular_figure(r: dict) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     g, a = r["generation"], r["absorption"]
-    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r), absorber=_absorber(r), array=bool(r.get("array")))
+    run_dirs = {c: RUNS / _irr_name(c, r["dp"], _walls(r), absorber=_absorber(r), array=bool(r.get("array")),
+                                    kernel=_kernel(r))
                 for c in ("absorbing", "none") if c in a}
     fig, ax = plt.subplots(1 + len(run_dirs), 1, figsize=(8, 3.4 * (1 + len(run_dirs))))
     ax[0].plot(g["f_target"], g["S_target"], "k.-", lw=1, label="target signal")
@@ -656,10 +670,11 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
     if irr is not None:
         results[_irr_key(irr)] = irr
     irr_runs = sorted((v for k, v in results.items()
-                       if k.startswith(tuple(f"irregular_{_walls_tag(b)}{a[1]}{arr}dp" for b in IRR_WALLS
+                       if k.startswith(tuple(f"irregular_{_walls_tag(b)}{_kernel_tag(kn)}{a[1]}{arr}dp"
+                                             for b in IRR_WALLS for kn in IRR_KERNELS
                                              for a in IRR_ABSORBERS.values() for arr in ("", "array_")))),
-                      key=lambda r: (_walls(r) != "repulsive", r["dp"], list(IRR_ABSORBERS).index(_absorber(r)),
-                                     bool(r.get("array"))))
+                      key=lambda r: (_walls(r) != "repulsive", _kernel(r) != "quadratic", r["dp"],
+                                     list(IRR_ABSORBERS).index(_absorber(r)), bool(r.get("array"))))
     if irr_runs:
         results["irregular"] = irr_runs[0]
     if dens is not None:
@@ -823,7 +838,8 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
             none = a.get("none")
             first = a["absorbing"].get("ratio_first_order")
             arr = a["absorbing"].get("ratio_first_order_array")
-            walls = _walls(c) + (f", {IRR_ABSORBERS[_absorber(c)][3]}" if _absorber(c) != "long_wave" else "") \
+            walls = _walls(c) + (f", {_kernel(c)} kernel" if _kernel(c) != "quadratic" else "") \
+                + (f", {IRR_ABSORBERS[_absorber(c)][3]}" if _absorber(c) != "long_wave" else "") \
                 + (f", {len(a['absorbing']['array_gauges'])}-gauge array" if arr is not None else "")
             lines.append(f"| {walls} | {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
                          f"{g['Tp_incident']:.3f} | {100 * g['Tp_error']:+.1f} % | {g['Hm0_reflected']:.4f} | "
@@ -885,6 +901,8 @@ def main() -> int:
                     help="irregular: the absorbing paddle's variant: delay (it reads its gauge D/sqrt(g d) earlier, "
                          "paddle.absorber_delay) or dispersive (paddle.absorber_gain)")
     ap.add_argument("--irr-absorber-delay", action="store_true", help="the same as --irr-absorber delay")
+    ap.add_argument("--irr-kernel", choices=IRR_KERNELS, default="quadratic",
+                    help="kernel of the wall flume: the paper's quadratic, or the cubic spline (docs/methods.md section 2)")
     ap.add_argument("--irr-array", action="store_true",
                     help="irregular: the gauge array IRR_ARRAY as well, and the absorption also separated on it")
     ap.add_argument("--irr-calibrated", action="store_true",
@@ -927,7 +945,10 @@ def main() -> int:
         if controls[0] != "absorbing" or not set(controls) <= {"absorbing", "none"}:
             raise SystemExit("--irr-controls: absorbing first, then optionally none")
         absorber = "delay" if args.irr_absorber_delay else args.irr_absorber
-        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary, absorber, args.irr_array)
+        if args.irr_calibrated and args.irr_kernel != "quadratic":
+            raise SystemExit("--irr-calibrated: the calibration run is made with the quadratic kernel only")
+        irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary, absorber, args.irr_array,
+                        args.irr_kernel)
         if args.irr_calibrated:
             irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary,
                                                                 absorber)
