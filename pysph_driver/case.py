@@ -117,7 +117,7 @@ class Particles:
 @dataclass
 class Physics:
     """The SPH model."""
-    kernel: str = spec("quadratic", doc="smoothing kernel", choices=KERNELS)
+    kernel: str = spec("quadratic", doc="smoothing kernel (the paper's quadratic makes waves 3-5 % fast; the cubic spline follows linear dispersion to 1.5 %, docs/methods.md section 2)", choices=KERNELS)
     viscosity: str = spec("laminar_sps", doc="viscosity treatment", choices=VISCOSITIES)
     alpha: float = spec(0.01, doc="artificial viscosity coefficient", ge=0.0)
     nu: float = spec(1.0e-6, unit="m^2/s", doc="kinematic viscosity (laminar, laminar_sps)", ge=0.0)
