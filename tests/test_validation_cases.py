@@ -42,6 +42,12 @@ def test_wall_flume_cases_load(validate, absorber):
         == "irregular_wall_cubic_absorbing" + validate.IRR_ABSORBERS[absorber][0] + "_array_dp0.01"
     assert validate._irr_key({"dp": 0.01, "absorber": absorber, "array": True, "kernel": "cubic"}) \
         == "irregular_cubic_" + validate.IRR_ABSORBERS[absorber][1] + "array_dp0.01"
+    # the calibration is made and run with the kernel of the run it calibrates
+    calibrated = case_from_text(validate._irregular_case(0.02, "absorbing", [[0.77, 1.1]], absorber=absorber,
+                                                         kernel="cubic"), "calibrated")
+    assert calibrated.physics.kernel == "cubic" and calibrated.wave.gains
+    assert validate._irr_name("absorbing", 0.01, "repulsive", calibrated=True, absorber=absorber, kernel="cubic") \
+        == "irregular_wall_cubic_absorbing" + validate.IRR_ABSORBERS[absorber][0] + "_calibrated_dp0.01"
 
 
 def test_wall_flume_windows(validate):

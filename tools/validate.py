@@ -509,14 +509,16 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
     return out
 
 
-def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", absorber: str = "long_wave") -> dict:
+def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", absorber: str = "long_wave",
+                         array: bool = False, kernel: str = "quadratic") -> dict:
     """The generation again with the flume's calibration (`pysph-driver calibrate`) made from
-    the absorbing run at the same dp: the gains are each component's target over measured
-    incident amplitude at the separation gauges."""
+    the absorbing run at the same dp and kernel (array: that run had the gauge array): the
+    gains are each component's target over measured incident amplitude at the separation
+    gauges.  The calibrated run itself has the separation gauges only."""
     from pysph_driver.analysis import calibration_gains, mansard_funke
     from pysph_driver import waves
     w = irregular_windows()
-    base = RUNS / _irr_name("absorbing", dp, boundary, absorber=absorber)
+    base = RUNS / _irr_name("absorbing", dp, boundary, absorber=absorber, array=array, kernel=kernel)
     if not _complete(base):
         raise SystemExit(f"calibration needs the complete run {base} (python tools/validate.py --only irregular)")
     gen_window = w["generation"]
@@ -524,9 +526,9 @@ def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", a
     wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
                                repeat_period=IRR_REPEAT)
     gains = calibration_gains(E, x, 0.01, D, wave, gen_window[0])
-    run_dir = RUNS / _irr_name("absorbing", dp, boundary, calibrated=True, absorber=absorber)
+    run_dir = RUNS / _irr_name("absorbing", dp, boundary, calibrated=True, absorber=absorber, kernel=kernel)
     case = RUNS / f"{run_dir.name}.toml"
-    case.write_text(_irregular_case(dp, "absorbing", gains, boundary, absorber))
+    case.write_text(_irregular_case(dp, "absorbing", gains, boundary, absorber, kernel=kernel))
     wall = _run(case, run_dir, [], threads)
     sep, tu, x, band, _ = _separation(run_dir, gen_window)
     target = np.vstack([wave.elevation(xx, tu) for xx in x])
@@ -945,13 +947,11 @@ def main() -> int:
         if controls[0] != "absorbing" or not set(controls) <= {"absorbing", "none"}:
             raise SystemExit("--irr-controls: absorbing first, then optionally none")
         absorber = "delay" if args.irr_absorber_delay else args.irr_absorber
-        if args.irr_calibrated and args.irr_kernel != "quadratic":
-            raise SystemExit("--irr-calibrated: the calibration run is made with the quadratic kernel only")
         irr = irregular(args.irr_dp, args.threads, controls, args.irr_boundary, absorber, args.irr_array,
                         args.irr_kernel)
         if args.irr_calibrated:
             irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary,
-                                                                absorber)
+                                                                absorber, args.irr_array, args.irr_kernel)
         irregular_figure(irr)
     dens = None
     if args.only == "density":          # three runs: only on request
