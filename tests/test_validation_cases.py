@@ -42,6 +42,14 @@ def test_wall_flume_cases_load(validate, absorber):
         == "irregular_wall_cubic_absorbing" + validate.IRR_ABSORBERS[absorber][0] + "_array_dp0.01"
     assert validate._irr_key({"dp": 0.01, "absorber": absorber, "array": True, "kernel": "cubic"}) \
         == "irregular_cubic_" + validate.IRR_ABSORBERS[absorber][1] + "array_dp0.01"
+    # the whole-repeat-period absorption design: its repeat period, stop and end, the array
+    short = case_from_text(validate._irregular_case(0.01, "absorbing", absorber=absorber, array=True, kernel="cubic",
+                                                    short=True), "short")
+    assert short.wave.repeat_period == pytest.approx(validate.IRR_SHORT["repeat"])
+    assert short.wave.stop_time == pytest.approx(validate.IRR_SHORT["stop"])
+    assert short.time.t_end == pytest.approx(validate.IRR_SHORT["t_end"]) and short.physics.kernel == "cubic"
+    assert set(validate.IRR_ARRAY) <= set(short.probes.gauges) | set(short.probes.separation_gauges)
+    assert validate._irr_short_name(0.01, absorber, "cubic").startswith("irregular_wall_cubic_absorbing")
     # the calibration is made and run with the kernel of the run it calibrates
     calibrated = case_from_text(validate._irregular_case(0.02, "absorbing", [[0.77, 1.1]], absorber=absorber,
                                                          kernel="cubic"), "calibrated")

@@ -23,7 +23,7 @@ Runs go to docs/validation/runs/ (not committed: large); numbers and figures are
 docs/validation.md and docs/validation/figures/.  Each run is skipped when its run.h5 is
 already complete, so an interrupted validation resumes.
 
-usage: python tools/validate.py [--only generation|breakwater|second_order|overtopping|irregular|density] [--tmax 40] [--dp 0.01] [--threads N]
+usage: python tools/validate.py [--only generation|breakwater|second_order|overtopping|irregular|irregular_absorption|density] [--tmax 40] [--dp 0.01] [--threads N]
        [--so-dp 0.01] [--so-case both|steep|mild] [--so-control none|absorbing] [--ot-dp 0.01] [--irr-dp 0.02 [--irr-boundary dynamic|extrapolated] [--irr-calibrated]]
 """
 from __future__ import annotations
@@ -323,6 +323,17 @@ def irregular_windows() -> dict:
 
 
 IRR_KERNELS = ("quadratic", "cubic")   # the paper's kernel; the cubic spline follows linear dispersion (methods.md 2)
+# The absorption measured over whole repeat periods (stop 26, `--only irregular_absorption`).  In
+# the design above the absorption window is 8.5 s of a 19.5 s repeat period: the arriving
+# wave leaks between Fourier bins whose wavenumbers differ across the array, and a perfect
+# absorber reads 14-18 % (tools/irregular_synthetic.py).  Here the repeat period is 5 Tp =
+# 6.5 s (13 components over 0.5-3 fp, the peak on a bin), the target stops at 14 s, and the
+# separation runs over one repeat period starting every 0.1 s from 19.0 to 20.0 s: the
+# leaving and arriving Hm0 are pooled over those 11 windows (mean of the squares).  On the
+# linear flume a perfect absorber then reads 0.8-3.3 % (seed 1; 2.3-5.7 % for seeds 2-3) and
+# R = 0.05 / 0.10 read 4.9-6.7 % / 9.5-10.6 %.
+IRR_SHORT = {"repeat": 5 * IRR_TP, "stop": 14.0, "starts": tuple(round(19.0 + 0.1 * i, 1) for i in range(11)),
+             "t_end": 26.6}
 
 
 def _kernel_tag(kernel: str) -> str:
@@ -358,7 +369,8 @@ def _irr_key(r: dict) -> str:
 
 
 def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive",
-                    absorber: str = "long_wave", array: bool = False, kernel: str = "quadratic") -> str:
+                    absorber: str = "long_wave", array: bool = False, kernel: str = "quadratic",
+                    short: bool = False) -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
@@ -367,10 +379,14 @@ def _irregular_case(dp: float, control: str, gains: list | None = None, boundary
     absorbing paddle's variant, "delay" (it reads its gauge D/sqrt(g d) earlier,
     `paddle.absorber_delay`) or "dispersive" (`paddle.absorber_gain`).  array: the gauges of
     IRR_ARRAY as well.  kernel: the paper's quadratic, or the cubic spline, whose waves follow
-    linear dispersion (docs/methods.md section 2)."""
+    linear dispersion (docs/methods.md section 2).  short: the whole-repeat-period absorption
+    design of IRR_SHORT (its repeat period, stop and end)."""
     w = irregular_windows()
     gauges = list(IRR_ALONG) + ([x for x in IRR_ARRAY if x not in IRR_SEP] if array else [])
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
+    repeat, stop = IRR_REPEAT, w["stop_time"]
+    if short:
+        repeat, stop, t_end = IRR_SHORT["repeat"], IRR_SHORT["stop"], IRR_SHORT["t_end"]
     calibration = "" if gains is None else "gains = [" + ", ".join(f"[{f:.5f}, {g:.4f}]" for f, g in gains) + "]"
     return f"""
 name = "irregular_wall_flume"
@@ -406,9 +422,9 @@ tp = {IRR_TP}
 spectrum = "jonswap"
 gamma = 3.3
 seed = 1
-repeat_period = {IRR_REPEAT}
+repeat_period = {repeat}
 ramp = {IRR_RAMP}
-stop_time = {w["stop_time"]}
+stop_time = {stop}
 [probes]
 separation_gauges = {list(IRR_SEP)}
 gauges = {gauges}
@@ -507,6 +523,66 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
                 "Hm0_noise_first_order_array": fa.Hm0_noise,
                 "Kr_per_frequency_array": (np.abs(fa.Z_I) / np.abs(fa.Z_R)).tolist(), "f_array": fa.freq.tolist()})
     return out
+
+
+def pooled_absorption(t, x, eta, starts=IRR_SHORT["starts"], length=IRR_SHORT["repeat"], dt: float = 0.01) -> dict:
+    """Leaving / arriving Hm0 over 0.5-1.5 fp pooled over windows of one repeat period
+    (Mansard & Funke per window on the gauges x, records eta[gauge] at times t)."""
+    from pysph_driver.analysis import mansard_funke
+    n = int(round(length / dt))
+    band = (IRR_FIRST_ORDER[0] / IRR_TP, IRR_FIRST_ORDER[1] / IRR_TP)
+    leaving, arriving, noise = [], [], []
+    for t0 in starts:
+        tu = t0 + dt * np.arange(n)
+        if tu[-1] > t[-1] + 1e-9:
+            raise RuntimeError(f"the record ends at {t[-1]:g} s, before the window {t0:g}-{t0 + length:g} s")
+        sep = mansard_funke(np.vstack([np.interp(tu, t, e) for e in eta]), x, dt, D, band=band)
+        leaving.append(sep.Hm0_incident)
+        arriving.append(sep.Hm0_reflected)
+        noise.append(sep.Hm0_noise)
+    lv, ar = float(np.sqrt(np.mean(np.square(leaving)))), float(np.sqrt(np.mean(np.square(arriving))))
+    return {"Hm0_from_paddle": lv, "Hm0_towards_paddle": ar, "ratio": lv / ar,
+            "Hm0_noise": float(np.sqrt(np.mean(np.square(noise)))),
+            "ratio_per_window": [a / b for a, b in zip(leaving, arriving)], "starts": list(starts),
+            "length": length}
+
+
+def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: str = "cubic") -> dict:
+    """The absorption over whole repeat periods (IRR_SHORT): the absorbing paddle in the wall
+    flume with the 20-gauge array; the same measure on the linear flume with a perfect
+    absorber beside it (tools/irregular_synthetic.py)."""
+    from pysph_driver.output import RunFile
+    from pysph_driver import waves
+    from pysph_driver.paddle import StoppedWave
+    sys.path.insert(0, str(REPO / "tools"))
+    import irregular_synthetic as syn
+    run_dir = RUNS / _irr_short_name(dp, absorber, kernel)
+    case = RUNS / f"{run_dir.name}.toml"
+    case.parent.mkdir(parents=True, exist_ok=True)
+    case.write_text(_irregular_case(dp, "absorbing", absorber=absorber, array=True, kernel=kernel, short=True))
+    wall = _run(case, run_dir, [], threads)
+    with RunFile(run_dir) as rf:
+        t, x, eta = rf.gauges()
+    keep = sorted((i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in IRR_ARRAY)), key=lambda i: x[i])
+    out = {"design": "whole repeat periods", "dp": dp, "absorber": absorber, "kernel": kernel, "wall_s": wall,
+           "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": IRR_HS, "tp": IRR_TP,
+           **pooled_absorption(t, np.asarray(x)[keep], [eta[i] for i in keep])}
+    wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
+                               repeat_period=IRR_SHORT["repeat"])
+    xa = np.asarray(IRR_ARRAY)
+    out["linear_flume_perfect_absorber"] = {}
+    for delta in (0.0, 0.1, 0.2):
+        ts, es = syn.synthetic_records(xa, 0.0, delta, target=StoppedWave(wave, IRR_SHORT["stop"], IRR_RAMP))
+        out["linear_flume_perfect_absorber"][f"{delta:g}"] = pooled_absorption(ts, xa, es)["ratio"]
+    return out
+
+
+def _irr_short_name(dp: float, absorber: str, kernel: str) -> str:
+    return f"irregular_wall_{_kernel_tag(kernel)}absorbing{IRR_ABSORBERS[absorber][0]}_repeats_array_dp{dp:g}"
+
+
+def _irr_short_key(r: dict) -> str:
+    return f"irregular_repeats_{_kernel_tag(r['kernel'])}{IRR_ABSORBERS[r['absorber']][1]}dp{r['dp']:g}"
 
 
 def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", absorber: str = "long_wave",
@@ -646,7 +722,7 @@ def density(dp: float, tmax: float, threads: int) -> dict:
 
 
 def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: dict | None = None,
-                 irr: dict | None = None, dens: dict | None = None) -> None:
+                 irr: dict | None = None, dens: dict | None = None, irr_short: dict | None = None) -> None:
     path = DOCS / "validation.md"
     store = DOCS / "validation" / "results.json"
     results = json.loads(store.read_text()) if store.exists() else {}
@@ -681,6 +757,9 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
         results["irregular"] = irr_runs[0]
     if dens is not None:
         results["density"] = dens
+    if irr_short is not None:
+        results[_irr_short_key(irr_short)] = irr_short
+    short_runs = [v for k, v in results.items() if k.startswith("irregular_repeats_")]
     store.parent.mkdir(parents=True, exist_ok=True)
     store.write_text(json.dumps(results, indent=1, default=float))
     lines = ["# Validation", "",
@@ -870,6 +949,26 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   "maker; `--irr-calibrated`.", ""]
         lines += ["Figures: " + ", ".join(f"[{_irr_key(c)}.png](validation/figures/{_irr_key(c)}.png)"
                                           for c in irr_runs if (FIGS / f"{_irr_key(c)}.png").exists()), ""]
+    if short_runs:
+        lines += ["### The absorption over whole repeat periods", "",
+                  f"The same wall flume and Hs, Tp; repeat period {IRR_SHORT['repeat']:g} s (5 Tp), target "
+                  f"stopped at {IRR_SHORT['stop']:g} s; Mansard & Funke on the 20-gauge array over one repeat "
+                  f"period starting every 0.1 s from {IRR_SHORT['starts'][0]:g} to {IRR_SHORT['starts'][-1]:g} s, "
+                  f"{IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp, leaving and arriving Hm0 pooled over the "
+                  "windows (`python tools/validate.py --only irregular_absorption`). Beside it, the same measure "
+                  "on the linear flume of tools/irregular_synthetic.py with a perfect absorber (delta: its "
+                  "damping at fp, 1/m).", "",
+                  "| kernel, absorber, dp (m) | Hm0 arriving (mm) | Hm0 leaving (mm) | leaving / arriving "
+                  "(below 10 %) | per window | perfect absorber, linear flume (delta 0 / 0.1 / 0.2) |",
+                  "|---|---|---|---|---|---|"]
+        for c in short_runs:
+            lin = c["linear_flume_perfect_absorber"]
+            lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g} | "
+                         f"{1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_from_paddle']:.2f} | "
+                         f"**{100 * c['ratio']:.1f} %** | {100 * min(c['ratio_per_window']):.1f}-"
+                         f"{100 * max(c['ratio_per_window']):.1f} % | "
+                         + " / ".join(f"{100 * lin[k]:.1f} %" for k in ("0", "0.1", "0.2")) + " |")
+        lines.append("")
     dn = results.get("density")
     if dn:
         lines += ["## 6. Density treatments (breakwater case)", "",
@@ -893,7 +992,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", choices=("generation", "breakwater", "second_order", "overtopping", "irregular",
-                                       "density"))
+                                       "irregular_absorption", "density"))
     ap.add_argument("--irr-dp", type=float, default=H / 5, help="dp of the irregular-wave runs")
     ap.add_argument("--irr-controls", default="absorbing,none",
                     help="irregular: the paddles run in the wall flume (absorbing first; none is the control)")
@@ -953,11 +1052,16 @@ def main() -> int:
             irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary,
                                                                 absorber, args.irr_array, args.irr_kernel)
         irregular_figure(irr)
+    short = None
+    if args.only == "irregular_absorption":   # one run: only on request
+        print("irregular absorption over whole repeat periods:")
+        short = irregular_short(args.irr_dp, args.threads, "delay" if args.irr_absorber_delay else args.irr_absorber,
+                                args.irr_kernel)
     dens = None
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
         dens = density(args.density_dp, args.density_tmax, args.threads)
-    write_report(gen, bw, so, ot, irr, dens)
+    write_report(gen, bw, so, ot, irr, dens, short)
     return 0
 
 

@@ -1,0 +1,76 @@
+"""The absorption measures of issue 9 on a linear wall flume whose paddle reflection is known
+(tools/irregular_synthetic.py; docs/validation/notes.md, stop 26).
+
+The regular-train measure (tools/regular_absorption.py's windows and band) recovers the
+reflection that was put in to about 0.5 point.  The irregular measure of tools/validate.py
+reads 14 % for a perfect absorber: its floor is above Must show 1's 10 %."""
+from __future__ import annotations
+
+import numpy as np
+
+from conftest import load_tool
+
+
+def _regular_reading(syn, R: float, period: float, window, delta: float = 0.1) -> float:
+    from pysph_driver import waves
+    from pysph_driver.analysis import mansard_funke
+    from pysph_driver.paddle import StoppedWave
+    v = syn.v
+    x = np.asarray(v.IRR_ARRAY)
+    target = StoppedWave(waves.RegularWave(height=0.02, period=period, depth=v.D, ramp_duration=1.0), 8.0, 1.0)
+    _, eta = syn.synthetic_records(x, R, delta, target=target, length=5.0, period=period)
+    i0, n = int(round(window[0] / syn.DT)), int(round((window[1] - window[0]) / syn.DT))
+    sep = mansard_funke(eta[:, i0:i0 + n], x, syn.DT, v.D, band=(0.9 / period, 1.1 / period))
+    return sep.H_incident / sep.H_reflected
+
+
+def test_regular_train_measure_recovers_the_reflection_put_in():
+    syn = load_tool("irregular_synthetic")
+    # the 1 Hz cubic train's design: 5 m wall flume, stopped at 8 s, window 12-17 s
+    assert _regular_reading(syn, 0.0, 1.0, (12.0, 17.0)) < 0.012
+    assert abs(_regular_reading(syn, 0.06, 1.0, (12.0, 17.0)) - 0.06) < 0.005
+    # the wave the paddle sends before the wall's reflection is back is the target, alone
+    from pysph_driver.analysis import mansard_funke
+    from pysph_driver import waves
+    from pysph_driver.paddle import StoppedWave
+    v = syn.v
+    x = np.asarray(v.IRR_ARRAY)
+    target = StoppedWave(waves.RegularWave(height=0.02, period=1.0, depth=v.D, ramp_duration=1.0), 8.0, 1.0)
+    _, eta = syn.synthetic_records(x, 0.3, 0.0, target=target, length=5.0, period=1.0)
+    sep = mansard_funke(eta[:, 300:600], x, syn.DT, v.D, band=(0.9, 1.1))
+    assert abs(sep.H_incident - 0.02) < 2e-4 and sep.H_reflected < 2e-4
+
+
+def test_irregular_measure_floor_is_above_the_criterion():
+    syn = load_tool("irregular_synthetic")
+    x = np.asarray(syn.v.IRR_ARRAY)
+    perfect, arriving, _, generated = syn.measured_ratio(x, 0.0, 0.15)
+    assert 0.12 < perfect < 0.16                 # 13.9 %: a perfect absorber fails the 10 % criterion
+    assert 0.075 < generated < 0.085             # the target's Hm0 (Hs = 0.08 m) in the generation window
+    # the paddle's reflection adds to the floor, it is not read on its own
+    assert syn.measured_ratio(x, 0.10, 0.15)[0] > perfect + 0.02
+
+
+def test_whole_repeat_period_measure_resolves_a_few_per_cent():
+    """The design of IRR_SHORT (tools/validate.py --only irregular_absorption): one repeat
+    period of 5 Tp per window, pooled over 11 windows; on the linear flume a perfect absorber
+    reads 0.8-2.9 % and R = 0.05 reads 4.9-5.6 % (delta 0-0.2)."""
+    syn = load_tool("irregular_synthetic")
+    v = syn.v
+    from pysph_driver import waves
+    from pysph_driver.paddle import StoppedWave
+    wave = waves.IrregularWave(hs=v.IRR_HS, tp=v.IRR_TP, depth=v.D, seed=1, ramp_duration=v.IRR_RAMP,
+                               repeat_period=v.IRR_SHORT["repeat"])
+    target = StoppedWave(wave, v.IRR_SHORT["stop"], v.IRR_RAMP)
+    x = np.asarray(v.IRR_ARRAY)
+    read = {R: v.pooled_absorption(*_with_x(syn.synthetic_records(x, R, 0.1, target=target), x))["ratio"]
+            for R in (0.0, 0.05, 0.10)}
+    assert read[0.0] < 0.02
+    assert abs(read[0.05] - 0.05) < 0.01 and abs(read[0.10] - 0.10) < 0.01
+    # the windows end before the record of the SPH run does
+    assert v.IRR_SHORT["starts"][-1] + v.IRR_SHORT["repeat"] < v.IRR_SHORT["t_end"]
+
+
+def _with_x(records, x):
+    t, eta = records
+    return t, x, eta
