@@ -299,6 +299,34 @@ def default_window(rd: RunData) -> tuple[tuple[float, float] | None, str | None]
     return (t_start, t_end), f"{why}: less than one wave period recorded ({t_end - t_start:.3g} s)"
 
 
+def spectral_window(win, period: float, wave) -> tuple[tuple[float, float] | None, str | None]:
+    """The part of the window the spectra and the separation use, and a note.
+
+    Regular waves: whole wave periods (at least MIN_SPECTRAL_PERIODS).  Irregular waves with
+    a repeat period: whole repeat periods, the only windows whose Fourier bins hold the
+    components exactly; over a part of one, energy leaks between bins whose wavenumbers
+    differ across the gauges, and Mansard & Funke's separation then moves 10-20 % of the
+    wave into the other direction (a perfect absorber read 14-18 % over 8.5 s of a 19.5 s
+    repeat period in the linear flume of tools/irregular_synthetic.py;
+    docs/validation/notes.md, issue 9)."""
+    if win is None:
+        return None, None
+    length = win[1] - win[0]
+    repeat = getattr(wave, "repeat_period", None) if getattr(wave, "type", "regular") == "irregular" else None
+    if repeat:
+        n = int(math.floor(length / repeat + 1e-6))
+        if n >= 1:
+            return (win[0], win[0] + n * repeat), None
+    nper = int(math.floor(length / period + 1e-6))
+    spec = (win[0], win[0] + nper * period) if nper >= MIN_SPECTRAL_PERIODS else None
+    if spec is None or getattr(wave, "type", "regular") != "irregular":
+        return spec, None
+    why = (f"the window ({length:.3g} s) holds less than one repeat period ({repeat:g} s)" if repeat else
+           "the wave has no repeat period (wave.repeat_period)")
+    return spec, (f"{why}: the spectra leak between frequencies and the separation can put 10-20 % of "
+                  "the wave in the other direction; read Kr with care")
+
+
 def analyse(run, window=None) -> RunAnalysis:
     """Analyse one run (path or :class:`RunData`); see the module docstring."""
     rd = run if isinstance(run, RunData) else load_run(run)
@@ -320,16 +348,13 @@ def analyse(run, window=None) -> RunAnalysis:
     else:
         win, note = default_window(rd)
     rd.window = win
-    T = rd.period
-    spec = None
-    if win is not None:
-        nper = int(math.floor((win[1] - win[0]) / T + 1e-6))
-        if nper >= MIN_SPECTRAL_PERIODS:
-            spec = (win[0], win[0] + nper * T)
+    spec, spec_note = spectral_window(win, rd.period, rd.case.wave)
     ra = RunAnalysis(run=rd, window=win, window_note=note, spectral_window=spec)
     if note:
         log.warning("%s: %s", rd.label, note)
         ra.note("Run", note)
+    if spec_note:
+        ra.note("Reflection", spec_note)
     status = str(rd.info.get("status", "unknown"))
     if status != "completed":
         ra.note("Run", f"status {status}: {rd.info.get('message', 'no run record (killed?)')}")

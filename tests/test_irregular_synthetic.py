@@ -74,3 +74,30 @@ def test_whole_repeat_period_measure_resolves_a_few_per_cent():
 def _with_x(records, x):
     t, eta = records
     return t, x, eta
+
+
+def test_analyse_separates_irregular_waves_over_whole_repeat_periods():
+    """pysph-driver analyse's spectral window: whole repeat periods for an irregular wave (an
+    arriving-only stationary sea then reads no wave leaving), whole periods for a regular one,
+    and a note where no repeat period fits (there the same sea reads 17 %)."""
+    from types import SimpleNamespace
+    from pysph_driver import waves
+    from pysph_driver.analysis import mansard_funke
+    from pysph_driver.report import spectral_window
+    v = load_tool("irregular_synthetic").v
+    irregular = SimpleNamespace(type="irregular", repeat_period=v.IRR_REPEAT)
+    spec, note = spectral_window((6.5, 39.5), v.IRR_TP, irregular)
+    assert spec == (6.5, 6.5 + v.IRR_REPEAT) and note is None
+    short, note = spectral_window((30.0, 38.5), v.IRR_TP, irregular)
+    assert note and "repeat period" in note and abs(short[1] - short[0] - 6 * v.IRR_TP) < 1e-9
+    regular = SimpleNamespace(type="regular", repeat_period=None)
+    assert spectral_window((2.0, 9.5), 1.0, regular) == ((2.0, 9.0), None)
+    wave = waves.IrregularWave(hs=v.IRR_HS, tp=v.IRR_TP, depth=v.D, seed=1, repeat_period=v.IRR_REPEAT)
+    x = np.asarray(v.IRR_ARRAY)
+    band = (0.5 / v.IRR_TP, 1.5 / v.IRR_TP)
+    ratios = []
+    for t0, t1 in (spec, (30.0, 38.5)):
+        t = t0 + 0.01 * np.arange(int(round((t1 - t0) / 0.01)))
+        sep = mansard_funke(np.vstack([wave.elevation(-xx, t) for xx in x]), x, 0.01, v.D, band=band)
+        ratios.append(sep.Hm0_incident / sep.Hm0_reflected)
+    assert ratios[0] < 1e-3 and ratios[1] > 0.1

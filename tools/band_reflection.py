@@ -27,8 +27,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import validate as v                                     # noqa: E402
 import regular_absorption as ra                          # noqa: E402
 
-# The cubic-kernel trains of notes.md (stops 25-26): period (s), window (s)
-CUBIC_TRAINS = ((1.6, (10.5, 15.3)), (1.3, (10.3, 15.5)), (1.15, (10.5, 15.1)), (1.0, (12.0, 17.0)))
+# The cubic-kernel trains of notes.md (stops 25-26): run, period (s), window (s)
+CUBIC_TRAINS = (("regular_train_T1.6_delay_cubic", 1.6, (10.5, 15.3)),
+                ("regular_train_T1.3_delay_cubic", 1.3, (10.3, 15.5)),
+                ("regular_train_T1.15_delay_cubic", 1.15, (10.5, 15.1)),
+                ("regular_train_T1.0_delay_cubic", 1.0, (12.0, 17.0)))
 
 
 def band_reflection(f_trains, kr_trains, f, S) -> float:
@@ -43,8 +46,8 @@ def main() -> int:
     ap.add_argument("--irregular", default="irregular_wall_cubic_absorbing_delay_array_dp0.01")
     a = ap.parse_args()
     f_tr, kr_tr = [], []
-    for period, window in CUBIC_TRAINS:
-        run = v.RUNS / f"regular_train_T{period:g}_delay_cubic"
+    for name, period, window in CUBIC_TRAINS:
+        run = v.RUNS / name
         r = ra.reflection(str(run), period, window)
         f_tr.append(1.0 / period)
         kr_tr.append(r["ratio"])
