@@ -330,8 +330,8 @@ IRR_KERNELS = ("quadratic", "cubic")   # the paper's kernel; the cubic spline fo
 # 6.5 s (13 components over 0.5-3 fp, the peak on a bin), the target stops at 14 s, and the
 # separation runs over one repeat period starting every 0.1 s from 19.0 to 20.0 s: the
 # leaving and arriving Hm0 are pooled over those 11 windows (mean of the squares).  On the
-# linear flume a perfect absorber then reads 0.8-3.3 % (seed 1; 2.3-5.7 % for seeds 2-3) and
-# R = 0.05 / 0.10 read 4.9-6.7 % / 9.5-10.6 %.
+# linear flume (damping 0-0.2 per metre at fp) a perfect absorber then reads 0.8-2.9 % (seed 1;
+# 2.3-5.6 % for seeds 2-3) and R = 0.05 / 0.10 read 4.9-5.6 % / 9.7-10.1 %.
 IRR_SHORT = {"repeat": 5 * IRR_TP, "stop": 14.0, "starts": tuple(round(19.0 + 0.1 * i, 1) for i in range(11)),
              "t_end": 26.6}
 
