@@ -57,11 +57,8 @@ def test_whole_repeat_period_measure_resolves_a_few_per_cent():
     reads 0.8-2.9 % and R = 0.05 reads 4.9-5.6 % (delta 0-0.2)."""
     syn = load_tool("irregular_synthetic")
     v = syn.v
-    from pysph_driver import waves
     from pysph_driver.paddle import StoppedWave
-    wave = waves.IrregularWave(hs=v.IRR_HS, tp=v.IRR_TP, depth=v.D, seed=1, ramp_duration=v.IRR_RAMP,
-                               repeat_period=v.IRR_SHORT["repeat"])
-    target = StoppedWave(wave, v.IRR_SHORT["stop"], v.IRR_RAMP)
+    target = StoppedWave(v.wall_flume_wave(v.IRR_SHORT["repeat"]), v.IRR_SHORT["stop"], v.IRR_RAMP)
     x = np.asarray(v.IRR_ARRAY)
     read = {R: v.pooled_absorption(*_with_x(syn.synthetic_records(x, R, 0.1, target=target), x))["ratio"]
             for R in (0.0, 0.05, 0.10)}

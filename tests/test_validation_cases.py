@@ -50,6 +50,13 @@ def test_wall_flume_cases_load(validate, absorber):
     assert short.time.t_end == pytest.approx(validate.IRR_SHORT["t_end"]) and short.physics.kernel == "cubic"
     assert set(validate.IRR_ARRAY) <= set(short.probes.gauges) | set(short.probes.separation_gauges)
     assert validate._irr_short_name(0.01, absorber, "cubic").startswith("irregular_wall_cubic_absorbing")
+    # a smaller sea in the same design: its Hs in the case, its own run and record names
+    small = case_from_text(validate._irregular_case(0.01, "absorbing", absorber=absorber, array=True, kernel="cubic",
+                                                    short=True, hs=0.03), "small")
+    assert small.wave.hs == pytest.approx(0.03) and short.wave.hs == pytest.approx(validate.IRR_HS)
+    assert validate._irr_short_name(0.01, absorber, "cubic", 0.03).startswith("irregular_wall_cubic_hs0.03_absorbing")
+    assert validate._irr_short_key({"dp": 0.01, "absorber": absorber, "kernel": "cubic", "hs": 0.03}) \
+        != validate._irr_short_key({"dp": 0.01, "absorber": absorber, "kernel": "cubic", "hs": validate.IRR_HS})
     # the calibration is made and run with the kernel of the run it calibrates
     calibrated = case_from_text(validate._irregular_case(0.02, "absorbing", [[0.77, 1.1]], absorber=absorber,
                                                          kernel="cubic"), "calibrated")

@@ -58,9 +58,7 @@ def main() -> int:
     band = (sep.freq >= v.IRR_FIRST_ORDER[0] / v.IRR_TP) & (sep.freq <= v.IRR_FIRST_ORDER[1] / v.IRR_TP)
     f = sep.freq[band]
     arriving = band_reflection(f_tr, kr_tr, f, sep.S_R[band])
-    from pysph_driver import waves
-    wave = waves.IrregularWave(hs=v.IRR_HS, tp=v.IRR_TP, depth=v.D, seed=1, ramp_duration=v.IRR_RAMP,
-                               repeat_period=v.IRR_REPEAT)
+    wave = v.wall_flume_wave()
     fw = wave.frequencies
     tb = (fw >= v.IRR_FIRST_ORDER[0] / v.IRR_TP) & (fw <= v.IRR_FIRST_ORDER[1] / v.IRR_TP)
     target = band_reflection(f_tr, kr_tr, fw[tb], wave.spectral_density[tb])

@@ -37,9 +37,7 @@ T_BASE = 400.0            # s: the signal lasts ~26 s; (R G)^n has died out long
 
 def irregular_target() -> StoppedWave:
     """The target of the SPH wall flume: the same components, ramps and stop."""
-    wave = waves.IrregularWave(hs=v.IRR_HS, tp=v.IRR_TP, depth=v.D, seed=1, ramp_duration=v.IRR_RAMP,
-                               repeat_period=v.IRR_REPEAT)
-    return StoppedWave(wave, v.irregular_windows()["stop_time"], v.IRR_RAMP)
+    return StoppedWave(v.wall_flume_wave(), v.irregular_windows()["stop_time"], v.IRR_RAMP)
 
 
 def synthetic_records(x, R: complex, delta: float, noise: float = 0.0, seed: int = 0, target=None,

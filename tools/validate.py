@@ -336,6 +336,12 @@ IRR_SHORT = {"repeat": 5 * IRR_TP, "stop": 14.0, "starts": tuple(round(19.0 + 0.
              "t_end": 26.6}
 
 
+def wall_flume_wave(repeat: float = IRR_REPEAT, hs: float = IRR_HS):
+    """The wall flume's target sea: JONSWAP (gamma 3.3), seed 1, the ramp of IRR_RAMP."""
+    from pysph_driver import waves
+    return waves.IrregularWave(hs=hs, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP, repeat_period=repeat)
+
+
 def _kernel_tag(kernel: str) -> str:
     """Names of the wall-flume runs and records: the quadratic-kernel ones keep their first names."""
     return "" if kernel == "quadratic" else f"{kernel}_"
@@ -370,7 +376,7 @@ def _irr_key(r: dict) -> str:
 
 def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive",
                     absorber: str = "long_wave", array: bool = False, kernel: str = "quadratic",
-                    short: bool = False) -> str:
+                    short: bool = False, hs: float = IRR_HS) -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
@@ -380,7 +386,7 @@ def _irregular_case(dp: float, control: str, gains: list | None = None, boundary
     `paddle.absorber_delay`) or "dispersive" (`paddle.absorber_gain`).  array: the gauges of
     IRR_ARRAY as well.  kernel: the paper's quadratic, or the cubic spline, whose waves follow
     linear dispersion (docs/methods.md section 2).  short: the whole-repeat-period absorption
-    design of IRR_SHORT (its repeat period, stop and end)."""
+    design of IRR_SHORT (its repeat period, stop and end).  hs: the target's Hs."""
     w = irregular_windows()
     gauges = list(IRR_ALONG) + ([x for x in IRR_ARRAY if x not in IRR_SEP] if array else [])
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
@@ -417,7 +423,7 @@ control = "{control}"
 [wave]
 {calibration}
 type = "irregular"
-hs = {IRR_HS}
+hs = {hs}
 tp = {IRR_TP}
 spectrum = "jonswap"
 gamma = 3.3
@@ -463,7 +469,6 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
     paddle over the Hm0 coming at it, with the absorbing paddle and with a plain piston.
     """
     from pysph_driver.analysis import mansard_funke
-    from pysph_driver import waves
     from pysph_driver.output import RunFile
     w = irregular_windows()
     out: dict = {"dp": dp, "hs": IRR_HS, "tp": IRR_TP, "gauges": list(IRR_SEP), "length": IRR_LENGTH,
@@ -476,8 +481,7 @@ def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary:
         case.parent.mkdir(parents=True, exist_ok=True)
         case.write_text(_irregular_case(dp, control, boundary=boundary, absorber=absorber, array=array, kernel=kernel))
         runs[control] = (run_dir, _run(case, run_dir, [], threads))
-    wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
-                               repeat_period=IRR_REPEAT)
+    wave = wall_flume_wave()
     gen_window = w["generation"]
     sep, tu, x, band, _ = _separation(runs["absorbing"][0], gen_window)
     target = np.vstack([wave.elevation(xx, tu) for xx in x])
@@ -547,28 +551,28 @@ def pooled_absorption(t, x, eta, starts=IRR_SHORT["starts"], length=IRR_SHORT["r
             "length": length}
 
 
-def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: str = "cubic") -> dict:
+def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: str = "cubic",
+                    hs: float = IRR_HS) -> dict:
     """The absorption over whole repeat periods (IRR_SHORT): the absorbing paddle in the wall
     flume with the 20-gauge array; the same measure on the linear flume with a perfect
-    absorber beside it (tools/irregular_synthetic.py)."""
+    absorber beside it (tools/irregular_synthetic.py).  hs: the target's Hs (the wall flume's
+    IRR_HS unless asked; the linear flume's figures do not depend on it)."""
     from pysph_driver.output import RunFile
-    from pysph_driver import waves
     from pysph_driver.paddle import StoppedWave
     sys.path.insert(0, str(REPO / "tools"))
     import irregular_synthetic as syn
-    run_dir = RUNS / _irr_short_name(dp, absorber, kernel)
+    run_dir = RUNS / _irr_short_name(dp, absorber, kernel, hs)
     case = RUNS / f"{run_dir.name}.toml"
     case.parent.mkdir(parents=True, exist_ok=True)
-    case.write_text(_irregular_case(dp, "absorbing", absorber=absorber, array=True, kernel=kernel, short=True))
+    case.write_text(_irregular_case(dp, "absorbing", absorber=absorber, array=True, kernel=kernel, short=True, hs=hs))
     wall = _run(case, run_dir, [], threads)
     with RunFile(run_dir) as rf:
         t, x, eta = rf.gauges()
     keep = sorted((i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in IRR_ARRAY)), key=lambda i: x[i])
     out = {"design": "whole repeat periods", "dp": dp, "absorber": absorber, "kernel": kernel, "wall_s": wall,
-           "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": IRR_HS, "tp": IRR_TP,
+           "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": hs, "tp": IRR_TP,
            **pooled_absorption(t, np.asarray(x)[keep], [eta[i] for i in keep])}
-    wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
-                               repeat_period=IRR_SHORT["repeat"])
+    wave = wall_flume_wave(IRR_SHORT["repeat"], hs)
     xa = np.asarray(IRR_ARRAY)
     out["linear_flume_perfect_absorber"] = {}
     for delta in (0.0, 0.1, 0.2):
@@ -577,12 +581,19 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
     return out
 
 
-def _irr_short_name(dp: float, absorber: str, kernel: str) -> str:
-    return f"irregular_wall_{_kernel_tag(kernel)}absorbing{IRR_ABSORBERS[absorber][0]}_repeats_array_dp{dp:g}"
+def _hs_tag(hs: float) -> str:
+    """Names of the whole-repeat-period runs and records: those of the wall flume's Hs keep their first names."""
+    return "" if abs(hs - IRR_HS) < 1e-12 else f"hs{hs:g}_"
+
+
+def _irr_short_name(dp: float, absorber: str, kernel: str, hs: float = IRR_HS) -> str:
+    return (f"irregular_wall_{_kernel_tag(kernel)}{_hs_tag(hs)}absorbing{IRR_ABSORBERS[absorber][0]}"
+            f"_repeats_array_dp{dp:g}")
 
 
 def _irr_short_key(r: dict) -> str:
-    return f"irregular_repeats_{_kernel_tag(r['kernel'])}{IRR_ABSORBERS[r['absorber']][1]}dp{r['dp']:g}"
+    return (f"irregular_repeats_{_kernel_tag(r['kernel'])}{_hs_tag(r.get('hs', IRR_HS))}"
+            f"{IRR_ABSORBERS[r['absorber']][1]}dp{r['dp']:g}")
 
 
 def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", absorber: str = "long_wave",
@@ -592,15 +603,13 @@ def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", a
     gains are each component's target over measured incident amplitude at the separation
     gauges.  The calibrated run itself has the separation gauges only."""
     from pysph_driver.analysis import calibration_gains, mansard_funke
-    from pysph_driver import waves
     w = irregular_windows()
     base = RUNS / _irr_name("absorbing", dp, boundary, absorber=absorber, array=array, kernel=kernel)
     if not _complete(base):
         raise SystemExit(f"calibration needs the complete run {base} (python tools/validate.py --only irregular)")
     gen_window = w["generation"]
     *_, x, _, E = _separation(base, gen_window)
-    wave = waves.IrregularWave(hs=IRR_HS, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP,
-                               repeat_period=IRR_REPEAT)
+    wave = wall_flume_wave()
     gains = calibration_gains(E, x, 0.01, D, wave, gen_window[0])
     run_dir = RUNS / _irr_name("absorbing", dp, boundary, calibrated=True, absorber=absorber, kernel=kernel)
     case = RUNS / f"{run_dir.name}.toml"
@@ -951,20 +960,20 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                                           for c in irr_runs if (FIGS / f"{_irr_key(c)}.png").exists()), ""]
     if short_runs:
         lines += ["### The absorption over whole repeat periods", "",
-                  f"The same wall flume and Hs, Tp; repeat period {IRR_SHORT['repeat']:g} s (5 Tp), target "
+                  f"The same wall flume and Tp (Hs as in the table); repeat period {IRR_SHORT['repeat']:g} s (5 Tp), target "
                   f"stopped at {IRR_SHORT['stop']:g} s; Mansard & Funke on the 20-gauge array over one repeat "
                   f"period starting every 0.1 s from {IRR_SHORT['starts'][0]:g} to {IRR_SHORT['starts'][-1]:g} s, "
                   f"{IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp, leaving and arriving Hm0 pooled over the "
                   "windows (`python tools/validate.py --only irregular_absorption`). Beside it, the same measure "
                   "on the linear flume of tools/irregular_synthetic.py with a perfect absorber (delta: its "
                   "damping at fp, 1/m).", "",
-                  "| kernel, absorber, dp (m) | Hm0 arriving (mm) | Hm0 leaving (mm) | leaving / arriving "
+                  "| kernel, absorber, dp (m) | target Hs (m) | Hm0 arriving (mm) | Hm0 leaving (mm) | leaving / arriving "
                   "(below 10 %) | per window | perfect absorber, linear flume (delta 0 / 0.1 / 0.2) |",
-                  "|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|"]
         for c in short_runs:
             lin = c["linear_flume_perfect_absorber"]
             lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g} | "
-                         f"{1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_from_paddle']:.2f} | "
+                         f"{c['hs']:g} | {1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_from_paddle']:.2f} | "
                          f"**{100 * c['ratio']:.1f} %** | {100 * min(c['ratio_per_window']):.1f}-"
                          f"{100 * max(c['ratio_per_window']):.1f} % | "
                          + " / ".join(f"{100 * lin[k]:.1f} %" for k in ("0", "0.1", "0.2")) + " |")
@@ -1006,6 +1015,8 @@ def main() -> int:
                     help="kernel of the wall flume: the paper's quadratic, or the cubic spline (docs/methods.md section 2)")
     ap.add_argument("--irr-array", action="store_true",
                     help="irregular: the gauge array IRR_ARRAY as well, and the absorption also separated on it")
+    ap.add_argument("--irr-hs", type=float, default=IRR_HS,
+                    help="irregular_absorption: the target's Hs (m); the wall flume's own unless asked")
     ap.add_argument("--irr-calibrated", action="store_true",
                     help="irregular: the generation again with the flume's calibration from the run at --irr-dp")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
@@ -1020,6 +1031,10 @@ def main() -> int:
     ap.add_argument("--dp", type=float, default=0.01)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
+    if args.irr_hs != IRR_HS and args.only != "irregular_absorption":
+        raise SystemExit("--irr-hs: only with --only irregular_absorption")
+    if not 0.0 < args.irr_hs < 0.5 * D:
+        raise SystemExit(f"--irr-hs: {args.irr_hs:g} m is not between 0 and half the depth ({0.5 * D:g} m)")
     RUNS.mkdir(parents=True, exist_ok=True)
     FIGS.mkdir(parents=True, exist_ok=True)
     gen = bw = None
@@ -1056,7 +1071,7 @@ def main() -> int:
     if args.only == "irregular_absorption":   # one run: only on request
         print("irregular absorption over whole repeat periods:")
         short = irregular_short(args.irr_dp, args.threads, "delay" if args.irr_absorber_delay else args.irr_absorber,
-                                args.irr_kernel)
+                                args.irr_kernel, args.irr_hs)
     dens = None
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
