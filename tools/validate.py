@@ -573,6 +573,7 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
            "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": hs, "tp": IRR_TP,
            **pooled_absorption(t, np.asarray(x)[keep], [eta[i] for i in keep])}
     wave = wall_flume_wave(IRR_SHORT["repeat"], hs)
+    out["generation"] = _short_generation(run_dir, wave)
     xa = np.asarray(IRR_ARRAY)
     out["linear_flume_perfect_absorber"] = {}
     for delta in (0.0, 0.1, 0.2):
@@ -584,6 +585,27 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
 def _hs_tag(hs: float) -> str:
     """Names of the whole-repeat-period runs and records: those of the wall flume's Hs keep their first names."""
     return "" if abs(hs - IRR_HS) < 1e-12 else f"hs{hs:g}_"
+
+
+def _short_generation(run_dir: Path, wave) -> dict:
+    """The generation in the whole-repeat-period design, uncalibrated: Mansard & Funke on the
+    separation gauges over one repeat period from the start of the wall flume's generation
+    window (ramp over, 3/Tp past the last gauge) against the target signal over the same
+    window.  It ends before the target stops and before the wall's reflection of the fastest
+    band component (0.5 fp) is back at the gauges, so the flume is a long one there."""
+    from pysph_driver.analysis import mansard_funke
+    t0 = irregular_windows()["generation"][0]
+    window = (t0, round(t0 + IRR_SHORT["repeat"], 6))
+    back = IRR_RAMP + (2 * IRR_LENGTH - max(IRR_SEP)) / _group_velocity(IRR_FIRST_ORDER[0] / IRR_TP)
+    if window[1] > min(IRR_SHORT["stop"], back):
+        raise RuntimeError(f"the generation window {window} runs past the stop or the reflection ({back:.1f} s)")
+    sep, tu, x, band, _ = _separation(run_dir, window)
+    tsep = mansard_funke(np.vstack([wave.elevation(xx, tu) for xx in x]), x, 0.01, D, band=band)
+    tp_inc = 1.0 / float(sep.freq[np.argmax(sep.S_I)])
+    return {"window": list(window), "Hm0_incident": sep.Hm0_incident, "Hm0_reflected": sep.Hm0_reflected,
+            "Hm0_target_record": tsep.Hm0_incident, "Tp_incident": tp_inc,
+            "Hm0_error": sep.Hm0_incident / tsep.Hm0_incident - 1.0, "Tp_error": tp_inc / IRR_TP - 1.0,
+            "f": sep.freq.tolist(), "S_incident": sep.S_I.tolist(), "S_target": tsep.S_I.tolist()}
 
 
 def _irr_short_name(dp: float, absorber: str, kernel: str, hs: float = IRR_HS) -> str:
@@ -966,17 +988,23 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   f"{IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp, leaving and arriving Hm0 pooled over the "
                   "windows (`python tools/validate.py --only irregular_absorption`). Beside it, the same measure "
                   "on the linear flume of tools/irregular_synthetic.py with a perfect absorber (delta: its "
-                  "damping at fp, 1/m).", "",
+                  "damping at fp, 1/m). The generation (uncalibrated): Mansard & Funke on the separation gauges "
+                  "over one repeat period from 5.8 s, before the target stops and before the wall's reflection "
+                  "is back, 0.5-3 fp, against the target signal over the same window; with a window of one "
+                  "repeat period the peak falls on a bin and Tp is exact or a bin away (17-25 %).", "",
                   "| kernel, absorber, dp (m) | target Hs (m) | Hm0 arriving (mm) | Hm0 leaving (mm) | leaving / arriving "
-                  "(below 10 %) | per window | perfect absorber, linear flume (delta 0 / 0.1 / 0.2) |",
-                  "|---|---|---|---|---|---|---|"]
+                  "(below 10 %) | per window | perfect absorber, linear flume (delta 0 / 0.1 / 0.2) | generation, "
+                  "uncalibrated: Hm0 / Tp error |",
+                  "|---|---|---|---|---|---|---|---|"]
         for c in short_runs:
             lin = c["linear_flume_perfect_absorber"]
             lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g} | "
                          f"{c['hs']:g} | {1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_from_paddle']:.2f} | "
                          f"**{100 * c['ratio']:.1f} %** | {100 * min(c['ratio_per_window']):.1f}-"
                          f"{100 * max(c['ratio_per_window']):.1f} % | "
-                         + " / ".join(f"{100 * lin[k]:.1f} %" for k in ("0", "0.1", "0.2")) + " |")
+                         + " / ".join(f"{100 * lin[k]:.1f} %" for k in ("0", "0.1", "0.2")) + " | "
+                         + (f"{100 * c['generation']['Hm0_error']:+.1f} % / {100 * c['generation']['Tp_error']:+.1f} % |"
+                            if "generation" in c else "not measured |"))
         lines.append("")
     dn = results.get("density")
     if dn:
