@@ -57,6 +57,11 @@ def test_wall_flume_cases_load(validate, absorber):
     assert validate._irr_short_name(0.01, absorber, "cubic", 0.03).startswith("irregular_wall_cubic_hs0.03_absorbing")
     assert validate._irr_short_key({"dp": 0.01, "absorber": absorber, "kernel": "cubic", "hs": 0.03}) \
         != validate._irr_short_key({"dp": 0.01, "absorber": absorber, "kernel": "cubic", "hs": validate.IRR_HS})
+    assert "_calibrated_repeats" in validate._irr_short_name(0.01, absorber, "cubic", 0.03, calibrated=True)
+    assert "calibrated_" in validate._irr_short_key({"dp": 0.01, "absorber": absorber, "kernel": "cubic", "hs": 0.03,
+                                                     "calibrated": True})
+    start, end = validate._short_generation_window()     # a long flume there: before the stop and the reflection
+    assert end - start == pytest.approx(validate.IRR_SHORT["repeat"]) and end <= validate.IRR_SHORT["stop"]
     # the calibration is made and run with the kernel of the run it calibrates
     calibrated = case_from_text(validate._irregular_case(0.02, "absorbing", [[0.77, 1.1]], absorber=absorber,
                                                          kernel="cubic"), "calibrated")

@@ -552,27 +552,40 @@ def pooled_absorption(t, x, eta, starts=IRR_SHORT["starts"], length=IRR_SHORT["r
 
 
 def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: str = "cubic",
-                    hs: float = IRR_HS) -> dict:
+                    hs: float = IRR_HS, calibrated: bool = False) -> dict:
     """The absorption over whole repeat periods (IRR_SHORT): the absorbing paddle in the wall
     flume with the 20-gauge array; the same measure on the linear flume with a perfect
     absorber beside it (tools/irregular_synthetic.py).  hs: the target's Hs (the wall flume's
-    IRR_HS unless asked; the linear flume's figures do not depend on it)."""
+    IRR_HS unless asked; the linear flume's figures do not depend on it).  calibrated: the wave
+    maker calibrated (`pysph-driver calibrate`'s gains) from the uncalibrated run of the same
+    design over its generation window (_short_generation)."""
     from pysph_driver.output import RunFile
     from pysph_driver.paddle import StoppedWave
     sys.path.insert(0, str(REPO / "tools"))
     import irregular_synthetic as syn
-    run_dir = RUNS / _irr_short_name(dp, absorber, kernel, hs)
+    from pysph_driver.analysis import calibration_gains
+    wave = wall_flume_wave(IRR_SHORT["repeat"], hs)
+    gains = None
+    if calibrated:
+        base = RUNS / _irr_short_name(dp, absorber, kernel, hs)
+        if not _complete(base):
+            raise SystemExit(f"calibration needs the complete run {base} (the same command without --irr-calibrated)")
+        window = _short_generation_window()
+        *_, xs, _, E = _separation(base, window)
+        gains = calibration_gains(E, xs, 0.01, D, wave, window[0])
+    run_dir = RUNS / _irr_short_name(dp, absorber, kernel, hs, calibrated)
     case = RUNS / f"{run_dir.name}.toml"
     case.parent.mkdir(parents=True, exist_ok=True)
-    case.write_text(_irregular_case(dp, "absorbing", absorber=absorber, array=True, kernel=kernel, short=True, hs=hs))
+    case.write_text(_irregular_case(dp, "absorbing", gains, absorber=absorber, array=True, kernel=kernel, short=True,
+                                    hs=hs))
     wall = _run(case, run_dir, [], threads)
     with RunFile(run_dir) as rf:
         t, x, eta = rf.gauges()
     keep = sorted((i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in IRR_ARRAY)), key=lambda i: x[i])
     out = {"design": "whole repeat periods", "dp": dp, "absorber": absorber, "kernel": kernel, "wall_s": wall,
+           "calibrated": calibrated, **({"gains": gains} if calibrated else {}),
            "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": hs, "tp": IRR_TP,
            **pooled_absorption(t, np.asarray(x)[keep], [eta[i] for i in keep])}
-    wave = wall_flume_wave(IRR_SHORT["repeat"], hs)
     out["generation"] = _short_generation(run_dir, wave)
     xa = np.asarray(IRR_ARRAY)
     out["linear_flume_perfect_absorber"] = {}
@@ -587,6 +600,17 @@ def _hs_tag(hs: float) -> str:
     return "" if abs(hs - IRR_HS) < 1e-12 else f"hs{hs:g}_"
 
 
+def _short_generation_window() -> tuple:
+    """One repeat period from the start of the wall flume's generation window; it must end
+    before the target stops and before the wall's reflection of 0.5 fp is back at the gauges."""
+    t0 = irregular_windows()["generation"][0]
+    window = (t0, round(t0 + IRR_SHORT["repeat"], 6))
+    back = IRR_RAMP + (2 * IRR_LENGTH - max(IRR_SEP)) / _group_velocity(IRR_FIRST_ORDER[0] / IRR_TP)
+    if window[1] > min(IRR_SHORT["stop"], back):
+        raise RuntimeError(f"the generation window {window} runs past the stop or the reflection ({back:.1f} s)")
+    return window
+
+
 def _short_generation(run_dir: Path, wave) -> dict:
     """The generation in the whole-repeat-period design, uncalibrated: Mansard & Funke on the
     separation gauges over one repeat period from the start of the wall flume's generation
@@ -594,11 +618,7 @@ def _short_generation(run_dir: Path, wave) -> dict:
     window.  It ends before the target stops and before the wall's reflection of the fastest
     band component (0.5 fp) is back at the gauges, so the flume is a long one there."""
     from pysph_driver.analysis import mansard_funke
-    t0 = irregular_windows()["generation"][0]
-    window = (t0, round(t0 + IRR_SHORT["repeat"], 6))
-    back = IRR_RAMP + (2 * IRR_LENGTH - max(IRR_SEP)) / _group_velocity(IRR_FIRST_ORDER[0] / IRR_TP)
-    if window[1] > min(IRR_SHORT["stop"], back):
-        raise RuntimeError(f"the generation window {window} runs past the stop or the reflection ({back:.1f} s)")
+    window = _short_generation_window()
     sep, tu, x, band, _ = _separation(run_dir, window)
     tsep = mansard_funke(np.vstack([wave.elevation(xx, tu) for xx in x]), x, 0.01, D, band=band)
     tp_inc = 1.0 / float(sep.freq[np.argmax(sep.S_I)])
@@ -608,14 +628,14 @@ def _short_generation(run_dir: Path, wave) -> dict:
             "f": sep.freq.tolist(), "S_incident": sep.S_I.tolist(), "S_target": tsep.S_I.tolist()}
 
 
-def _irr_short_name(dp: float, absorber: str, kernel: str, hs: float = IRR_HS) -> str:
+def _irr_short_name(dp: float, absorber: str, kernel: str, hs: float = IRR_HS, calibrated: bool = False) -> str:
     return (f"irregular_wall_{_kernel_tag(kernel)}{_hs_tag(hs)}absorbing{IRR_ABSORBERS[absorber][0]}"
-            f"_repeats_array_dp{dp:g}")
+            f"{'_calibrated' if calibrated else ''}_repeats_array_dp{dp:g}")
 
 
 def _irr_short_key(r: dict) -> str:
     return (f"irregular_repeats_{_kernel_tag(r['kernel'])}{_hs_tag(r.get('hs', IRR_HS))}"
-            f"{IRR_ABSORBERS[r['absorber']][1]}dp{r['dp']:g}")
+            f"{'calibrated_' if r.get('calibrated') else ''}{IRR_ABSORBERS[r['absorber']][1]}dp{r['dp']:g}")
 
 
 def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", absorber: str = "long_wave",
@@ -988,17 +1008,19 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   f"{IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp, leaving and arriving Hm0 pooled over the "
                   "windows (`python tools/validate.py --only irregular_absorption`). Beside it, the same measure "
                   "on the linear flume of tools/irregular_synthetic.py with a perfect absorber (delta: its "
-                  "damping at fp, 1/m). The generation (uncalibrated): Mansard & Funke on the separation gauges "
+                  "damping at fp, 1/m). The generation (uncalibrated unless the row says calibrated: then with "
+                  "the gains made from the uncalibrated run over the same window): Mansard & Funke on the separation gauges "
                   "over one repeat period from 5.8 s, before the target stops and before the wall's reflection "
                   "is back, 0.5-3 fp, against the target signal over the same window; with a window of one "
                   "repeat period the peak falls on a bin and Tp is exact or a bin away (17-25 %).", "",
                   "| kernel, absorber, dp (m) | target Hs (m) | Hm0 arriving (mm) | Hm0 leaving (mm) | leaving / arriving "
-                  "(below 10 %) | per window | perfect absorber, linear flume (delta 0 / 0.1 / 0.2) | generation, "
-                  "uncalibrated: Hm0 / Tp error |",
+                  "(below 10 %) | per window | perfect absorber, linear flume (delta 0 / 0.1 / 0.2) | generation: "
+                  "Hm0 / Tp error |",
                   "|---|---|---|---|---|---|---|---|"]
         for c in short_runs:
             lin = c["linear_flume_perfect_absorber"]
-            lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g} | "
+            lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g}"
+                         f"{', calibrated' if c.get('calibrated') else ''} | "
                          f"{c['hs']:g} | {1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_from_paddle']:.2f} | "
                          f"**{100 * c['ratio']:.1f} %** | {100 * min(c['ratio_per_window']):.1f}-"
                          f"{100 * max(c['ratio_per_window']):.1f} % | "
@@ -1046,7 +1068,8 @@ def main() -> int:
     ap.add_argument("--irr-hs", type=float, default=IRR_HS,
                     help="irregular_absorption: the target's Hs (m); the wall flume's own unless asked")
     ap.add_argument("--irr-calibrated", action="store_true",
-                    help="irregular: the generation again with the flume's calibration from the run at --irr-dp")
+                    help="irregular: the generation again with the flume's calibration from the run at --irr-dp; "
+                         "irregular_absorption: the run with the calibration from the uncalibrated one")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
     ap.add_argument("--density-tmax", type=float, default=20.0, help="flume time of the density-treatment runs")
     ap.add_argument("--ot-dp", type=float, default=H / 5, help="dp of the overtopping run")
@@ -1099,7 +1122,7 @@ def main() -> int:
     if args.only == "irregular_absorption":   # one run: only on request
         print("irregular absorption over whole repeat periods:")
         short = irregular_short(args.irr_dp, args.threads, "delay" if args.irr_absorber_delay else args.irr_absorber,
-                                args.irr_kernel, args.irr_hs)
+                                args.irr_kernel, args.irr_hs, args.irr_calibrated)
     dens = None
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
