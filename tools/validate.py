@@ -1025,7 +1025,8 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                          f"**{100 * c['ratio']:.1f} %** | {100 * min(c['ratio_per_window']):.1f}-"
                          f"{100 * max(c['ratio_per_window']):.1f} % | "
                          + " / ".join(f"{100 * lin[k]:.1f} %" for k in ("0", "0.1", "0.2")) + " | "
-                         + (f"{100 * c['generation']['Hm0_error']:+.1f} % / {100 * c['generation']['Tp_error']:+.1f} % |"
+                         + (f"{round(100 * c['generation']['Hm0_error'], 1) + 0.0:+.1f} % / "
+                            f"{round(100 * c['generation']['Tp_error'], 1) + 0.0:+.1f} % |"
                             if "generation" in c else "not measured |"))
         lines.append("")
     dn = results.get("density")
