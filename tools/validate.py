@@ -587,10 +587,6 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
            "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": hs, "tp": IRR_TP,
            **pooled_absorption(t, np.asarray(x)[keep], [eta[i] for i in keep])}
     out["generation"] = _short_generation(run_dir, wave)
-    cal_dir = RUNS / _irr_short_name(dp, absorber, kernel, hs, True)
-    if not calibrated and not _complete(cal_dir) and _record_end(cal_dir) >= _short_generation_window()[1]:
-        # the calibrated run stopped after its generation window: its generation, beside
-        out["generation_calibrated"] = {**_short_generation(cal_dir, wave), "run_stopped_at": _record_end(cal_dir)}
     xa = np.asarray(IRR_ARRAY)
     out["linear_flume_perfect_absorber"] = {}
     for delta in (0.0, 0.1, 0.2):
@@ -602,16 +598,6 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
 def _hs_tag(hs: float) -> str:
     """Names of the whole-repeat-period runs and records: those of the wall flume's Hs keep their first names."""
     return "" if abs(hs - IRR_HS) < 1e-12 else f"hs{hs:g}_"
-
-
-def _record_end(run_dir: Path) -> float:
-    """The last time in a run's gauge record (0 if it has none)."""
-    from pysph_driver.output import RunFile
-    if not (run_dir / "run.h5").exists():
-        return 0.0
-    with RunFile(run_dir) as rf:
-        t, _, _ = rf.gauges()
-    return float(t[-1]) if len(t) else 0.0
 
 
 def _short_generation_window() -> tuple:
@@ -1041,10 +1027,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                          + " / ".join(f"{100 * lin[k]:.1f} %" for k in ("0", "0.1", "0.2")) + " | "
                          + (" / ".join(f"{round(100 * c['generation'][k], 1) + 0.0:+.1f} %"
                                        for k in ("Hm0_error", "Tp_error")) if "generation" in c else "not measured")
-                         + ("; calibrated: " + " / ".join(f"{round(100 * c['generation_calibrated'][k], 1) + 0.0:+.1f} %"
-                                                          for k in ("Hm0_error", "Tp_error"))
-                            + f" (that run stopped at {c['generation_calibrated']['run_stopped_at']:.1f} s)"
-                            if "generation_calibrated" in c else "") + " |")
+                         + " |")
         lines.append("")
     dn = results.get("density")
     if dn:
