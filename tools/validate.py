@@ -612,10 +612,10 @@ def _short_generation_window() -> tuple:
 
 
 def _short_generation(run_dir: Path, wave) -> dict:
-    """The generation in the whole-repeat-period design, uncalibrated: Mansard & Funke on the
-    separation gauges over one repeat period from the start of the wall flume's generation
-    window (ramp over, 3/Tp past the last gauge) against the target signal over the same
-    window.  It ends before the target stops and before the wall's reflection of the fastest
+    """The generation in the whole-repeat-period design (of the run as it was made, calibrated
+    or not, against the target without gains): Mansard & Funke on the separation gauges over
+    one repeat period from the start of the wall flume's generation window (ramp over, 3/Tp
+    past the last gauge) against the target signal over the same window.  It ends before the target stops and before the wall's reflection of the fastest
     band component (0.5 fp) is back at the gauges, so the flume is a long one there."""
     from pysph_driver.analysis import mansard_funke
     window = _short_generation_window()
