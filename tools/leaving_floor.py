@@ -64,11 +64,9 @@ def gauge_against_array(run_dir: Path) -> dict:
     from pysph_driver import waves
     from pysph_driver.analysis import _amplitude_spectra, mansard_funke
     from pysph_driver.output import RunFile
+    t, xa, ea = v._gauge_records(run_dir, v.IRR_ARRAY)
     with RunFile(run_dir) as rf:
-        t, x, eta = rf.gauges()
         p = rf.series("paddle")
-    keep = sorted((i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in v.IRR_ARRAY)), key=lambda i: x[i])
-    xa, ea = np.asarray(x)[keep], [eta[i] for i in keep]
     sums = np.zeros(3)
     n = int(round(v.IRR_SHORT["repeat"] / 0.01))
     for t0 in v.IRR_SHORT["starts"]:

@@ -439,17 +439,22 @@ on_escape = "drop"
 """
 
 
-def _separation(run_dir: Path, window, gauges=IRR_SEP):
-    """Mansard & Funke on the separation gauges over the window (uniform resampling); also
-    returns the window's times, the gauges, the band and the resampled records."""
-    from pysph_driver.analysis import mansard_funke
+def _gauge_records(run_dir: Path, gauges):
+    """(t, x, eta) of the run's gauges at the positions asked for, in order along the flume."""
     from pysph_driver.output import RunFile
     with RunFile(run_dir) as rf:
         t, x, eta = rf.gauges()
     keep = sorted((i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in gauges)), key=lambda i: x[i])
     if len(keep) != len(gauges):
         raise RuntimeError(f"{run_dir.name}: the run has {len(keep)} of the {len(gauges)} gauges asked for")
-    x, eta = np.asarray(x)[keep], [eta[i] for i in keep]
+    return t, np.asarray(x)[keep], [eta[i] for i in keep]
+
+
+def _separation(run_dir: Path, window, gauges=IRR_SEP):
+    """Mansard & Funke on the separation gauges over the window (uniform resampling); also
+    returns the window's times, the gauges, the band and the resampled records."""
+    from pysph_driver.analysis import mansard_funke
+    t, x, eta = _gauge_records(run_dir, gauges)
     dt = 0.01
     n = int(round((window[1] - window[0]) / dt))
     tu = window[0] + dt * np.arange(n)
@@ -559,7 +564,6 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
     IRR_HS unless asked; the linear flume's figures do not depend on it).  calibrated: the wave
     maker calibrated (`pysph-driver calibrate`'s gains) from the uncalibrated run of the same
     design over its generation window (_short_generation)."""
-    from pysph_driver.output import RunFile
     from pysph_driver.paddle import StoppedWave
     sys.path.insert(0, str(REPO / "tools"))
     import irregular_synthetic as syn
@@ -579,15 +583,12 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
     case.write_text(_irregular_case(dp, "absorbing", gains, absorber=absorber, array=True, kernel=kernel, short=True,
                                     hs=hs))
     wall = _run(case, run_dir, [], threads)
-    with RunFile(run_dir) as rf:
-        t, x, eta = rf.gauges()
-    keep = sorted((i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in IRR_ARRAY)), key=lambda i: x[i])
+    t, xa, eta = _gauge_records(run_dir, IRR_ARRAY)
     out = {"design": "whole repeat periods", "dp": dp, "absorber": absorber, "kernel": kernel, "wall_s": wall,
            "calibrated": calibrated, **({"gains": gains} if calibrated else {}),
            "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": hs, "tp": IRR_TP,
-           **pooled_absorption(t, np.asarray(x)[keep], [eta[i] for i in keep])}
+           **pooled_absorption(t, xa, eta)}
     out["generation"] = _short_generation(run_dir, wave)
-    xa = np.asarray(IRR_ARRAY)
     out["linear_flume_perfect_absorber"] = {}
     for delta in (0.0, 0.1, 0.2):
         ts, es = syn.synthetic_records(xa, 0.0, delta, target=StoppedWave(wave, IRR_SHORT["stop"], IRR_RAMP))
