@@ -23,7 +23,7 @@ Runs go to docs/validation/runs/ (not committed: large); numbers and figures are
 docs/validation.md and docs/validation/figures/.  Each run is skipped when its run.h5 is
 already complete, so an interrupted validation resumes.
 
-usage: python tools/validate.py [--only generation|breakwater|second_order|overtopping|irregular|irregular_absorption|density] [--tmax 40] [--dp 0.01] [--threads N]
+usage: python tools/validate.py [--only generation|breakwater|second_order|overtopping|irregular|irregular_absorption|still_water|density] [--tmax 40] [--dp 0.01] [--threads N]
        [--so-dp 0.01] [--so-case both|steep|mild] [--so-control none|absorbing] [--ot-dp 0.01] [--irr-dp 0.02 [--irr-boundary dynamic|extrapolated] [--irr-calibrated]]
 """
 from __future__ import annotations
@@ -596,6 +596,60 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
     return out
 
 
+# The flume with (almost) nothing sent (stop 28): the whole-repeat-period design with Hs = 0.1 mm,
+# so that what leaves the paddle over the absorption windows is what the flume and its paddle
+# make by themselves; the absorbing paddle against the plain piston (control "none").
+STILL_HS = 1e-4
+
+
+def _still_name(dp: float, control: str, absorber: str, kernel: str) -> str:
+    tag = IRR_ABSORBERS[absorber][0] if control == "absorbing" else ""
+    return f"still_wall_{_kernel_tag(kernel)}{control}{tag}_repeats_array_dp{dp:g}"
+
+
+def _still_key(r: dict) -> str:
+    tag = IRR_ABSORBERS[r["absorber"]][1] if r["control"] == "absorbing" else ""
+    return f"still_{_kernel_tag(r['kernel'])}{r['control']}_{tag}dp{r['dp']:g}"
+
+
+def _band_hm0(Z: np.ndarray, freq: np.ndarray, band) -> float:
+    """Hm0 over the band from the amplitude spectrum Z (one-sided, analysis._amplitude_spectra)."""
+    sel = (freq >= band[0]) & (freq <= band[1])
+    return 4.0 * float(np.sqrt(0.5 * np.sum(np.abs(Z[sel]) ** 2)))
+
+
+def still_water(dp: float, threads: int, control: str = "absorbing", absorber: str = "delay",
+                kernel: str = "cubic") -> dict:
+    """The wall flume of IRR_SHORT with a sea of Hs = STILL_HS: the leaving and arriving Hm0
+    pooled over the absorption windows as in irregular_short, and, over 19.0-26.5 s, 0.5-1.5 fp,
+    the Hm0 of the paddle gauge's record and of the wave Biesel's piston theory makes of the
+    paddle's motion (T(kd) times its displacement's spectrum): the wave the paddle sends out
+    by itself, if the array's leaving wave is its."""
+    from pysph_driver import waves
+    from pysph_driver.analysis import _amplitude_spectra
+    from pysph_driver.output import RunFile
+    run_dir = RUNS / _still_name(dp, control, absorber, kernel)
+    case = RUNS / f"{run_dir.name}.toml"
+    case.parent.mkdir(parents=True, exist_ok=True)
+    case.write_text(_irregular_case(dp, control, absorber=absorber, array=True, kernel=kernel, short=True,
+                                    hs=STILL_HS))
+    wall = _run(case, run_dir, [], threads)
+    t, xa, eta = _gauge_records(run_dir, IRR_ARRAY)
+    out = {"design": "whole repeat periods, still water", "dp": dp, "control": control, "absorber": absorber,
+           "kernel": kernel, "hs": STILL_HS, "wall_s": wall, **pooled_absorption(t, xa, eta)}
+    band = (IRR_FIRST_ORDER[0] / IRR_TP, IRR_FIRST_ORDER[1] / IRR_TP)
+    window = (IRR_SHORT["starts"][0], IRR_SHORT["starts"][-1] + IRR_SHORT["repeat"])
+    with RunFile(run_dir) as rf:
+        p = rf.series("paddle")
+    tu = window[0] + 0.01 * np.arange(int(round((window[1] - window[0]) / 0.01)))
+    freq, Z, _ = _amplitude_spectra(np.vstack([np.interp(tu, p["time"], p[k]) for k in ("eta_measured", "x")]), 0.01)
+    kd = np.asarray(waves.wavenumber(1.0 / freq, D)) * D
+    out.update({"spectra_window": list(window), "Hm0_paddle_gauge": _band_hm0(Z[0], freq, band),
+                "Hm0_radiated_by_motion": _band_hm0(np.asarray(waves.biesel_piston(kd)) * Z[1], freq, band),
+                "paddle_x_rms": float(np.std(np.interp(tu, p["time"], p["x"])))})
+    return out
+
+
 def _hs_tag(hs: float) -> str:
     """Names of the whole-repeat-period runs and records: those of the wall flume's Hs keep their first names."""
     return "" if abs(hs - IRR_HS) < 1e-12 else f"hs{hs:g}_"
@@ -774,7 +828,8 @@ def density(dp: float, tmax: float, threads: int) -> dict:
 
 
 def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: dict | None = None,
-                 irr: dict | None = None, dens: dict | None = None, irr_short: dict | None = None) -> None:
+                 irr: dict | None = None, dens: dict | None = None, irr_short: dict | None = None,
+                 still: dict | None = None) -> None:
     path = DOCS / "validation.md"
     store = DOCS / "validation" / "results.json"
     results = json.loads(store.read_text()) if store.exists() else {}
@@ -812,6 +867,9 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
     if irr_short is not None:
         results[_irr_short_key(irr_short)] = irr_short
     short_runs = [v for k, v in results.items() if k.startswith("irregular_repeats_")]
+    if still is not None:
+        results[_still_key(still)] = still
+    still_runs = [v for k, v in results.items() if k.startswith("still_")]
     store.parent.mkdir(parents=True, exist_ok=True)
     store.write_text(json.dumps(results, indent=1, default=float))
     lines = ["# Validation", "",
@@ -1030,6 +1088,23 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                                        for k in ("Hm0_error", "Tp_error")) if "generation" in c else "not measured")
                          + " |")
         lines.append("")
+    if still_runs:
+        lines += ["### The same wall flume in still water", "",
+                  f"The design above with a sea of Hs = {1e3 * STILL_HS:g} mm (`python tools/validate.py --only "
+                  "still_water [--still-control none]`): what leaves the paddle over the same windows is what "
+                  "the flume and its paddle make by themselves. Beside the array's pooled leaving and arriving "
+                  "Hm0 (0.5-1.5 fp), over 19.0-26.5 s: the Hm0 of the paddle gauge's record, and of the wave "
+                  "Biesel's piston theory makes of the paddle's motion (T(kd) times its displacement).", "",
+                  "| paddle, kernel, dp (m) | Hm0 leaving (mm) | Hm0 arriving (mm) | residual (mm) | paddle gauge "
+                  "(mm) | wave of the paddle's motion (mm) | paddle x rms (mm) |", "|---|---|---|---|---|---|---|"]
+        for c in still_runs:
+            who = (f"absorbing ({IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'})"
+                   if c["control"] == "absorbing" else "plain piston")
+            lines.append(f"| {who}, {c['kernel']}, {c['dp']:g} | {1e3 * c['Hm0_from_paddle']:.2f} | "
+                         f"{1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_noise']:.2f} | "
+                         f"{1e3 * c['Hm0_paddle_gauge']:.2f} | {1e3 * c['Hm0_radiated_by_motion']:.2f} | "
+                         f"{1e3 * c['paddle_x_rms']:.2f} |")
+        lines.append("")
     dn = results.get("density")
     if dn:
         lines += ["## 6. Density treatments (breakwater case)", "",
@@ -1053,7 +1128,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", choices=("generation", "breakwater", "second_order", "overtopping", "irregular",
-                                       "irregular_absorption", "density"))
+                                       "irregular_absorption", "still_water", "density"))
     ap.add_argument("--irr-dp", type=float, default=H / 5, help="dp of the irregular-wave runs")
     ap.add_argument("--irr-controls", default="absorbing,none",
                     help="irregular: the paddles run in the wall flume (absorbing first; none is the control)")
@@ -1072,6 +1147,8 @@ def main() -> int:
     ap.add_argument("--irr-calibrated", action="store_true",
                     help="irregular: the generation again with the flume's calibration from the run at --irr-dp; "
                          "irregular_absorption: the run with the calibration from the uncalibrated one")
+    ap.add_argument("--still-control", choices=("absorbing", "none"), default="absorbing",
+                    help="still_water: the paddle (absorbing, with --irr-absorber and --irr-kernel; or a plain piston)")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
     ap.add_argument("--density-tmax", type=float, default=20.0, help="flume time of the density-treatment runs")
     ap.add_argument("--ot-dp", type=float, default=H / 5, help="dp of the overtopping run")
@@ -1125,11 +1202,16 @@ def main() -> int:
         print("irregular absorption over whole repeat periods:")
         short = irregular_short(args.irr_dp, args.threads, "delay" if args.irr_absorber_delay else args.irr_absorber,
                                 args.irr_kernel, args.irr_hs, args.irr_calibrated)
+    still = None
+    if args.only == "still_water":      # one run: only on request
+        print("the wall flume in still water:")
+        still = still_water(args.irr_dp, args.threads, args.still_control,
+                            "delay" if args.irr_absorber_delay else args.irr_absorber, args.irr_kernel)
     dens = None
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
         dens = density(args.density_dp, args.density_tmax, args.threads)
-    write_report(gen, bw, so, ot, irr, dens, short)
+    write_report(gen, bw, so, ot, irr, dens, short, still)
     return 0
 
 
