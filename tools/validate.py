@@ -623,8 +623,8 @@ def still_water(dp: float, threads: int, control: str = "absorbing", absorber: s
     """The wall flume of IRR_SHORT with a sea of Hs = STILL_HS: the leaving and arriving Hm0
     pooled over the absorption windows as in irregular_short, and, over 19.0-26.5 s, 0.5-1.5 fp,
     the Hm0 of the paddle gauge's record and of the wave Biesel's piston theory makes of the
-    paddle's motion (T(kd) times its displacement's spectrum): the wave the paddle sends out
-    by itself, if the array's leaving wave is its."""
+    paddle's motion (T(kd) times its displacement's spectrum, both records without their
+    linear trend): the wave the paddle sends out by itself, if the array's leaving wave is its."""
     from pysph_driver import waves
     from pysph_driver.analysis import _amplitude_spectra
     from pysph_driver.output import RunFile
@@ -642,7 +642,11 @@ def still_water(dp: float, threads: int, control: str = "absorbing", absorber: s
     with RunFile(run_dir) as rf:
         p = rf.series("paddle")
     tu = window[0] + 0.01 * np.arange(int(round((window[1] - window[0]) / 0.01)))
-    freq, Z, _ = _amplitude_spectra(np.vstack([np.interp(tu, p["time"], p[k]) for k in ("eta_measured", "x")]), 0.01)
+    rec = np.vstack([np.interp(tu, p["time"], p[k]) for k in ("eta_measured", "x")])
+    # the linear trend off: the absorbing paddle drifts (a few mm over the window), and a
+    # trend over a window that is not periodic would leak into the band as 1/f
+    rec -= np.vstack([np.polyval(np.polyfit(tu - tu[0], r, 1), tu - tu[0]) for r in rec])
+    freq, Z, _ = _amplitude_spectra(rec, 0.01)
     kd = np.asarray(waves.wavenumber(1.0 / freq, D)) * D
     out.update({"spectra_window": list(window), "Hm0_paddle_gauge": _band_hm0(Z[0], freq, band),
                 "Hm0_radiated_by_motion": _band_hm0(np.asarray(waves.biesel_piston(kd)) * Z[1], freq, band),
@@ -1094,7 +1098,8 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   "still_water [--still-control none]`): what leaves the paddle over the same windows is what "
                   "the flume and its paddle make by themselves. Beside the array's pooled leaving and arriving "
                   "Hm0 (0.5-1.5 fp), over 19.0-26.5 s: the Hm0 of the paddle gauge's record, and of the wave "
-                  "Biesel's piston theory makes of the paddle's motion (T(kd) times its displacement).", "",
+                  "Biesel's piston theory makes of the paddle's motion (T(kd) times its displacement; both records "
+                  "without their linear trend).", "",
                   "| paddle, kernel, dp (m) | Hm0 leaving (mm) | Hm0 arriving (mm) | residual (mm) | paddle gauge "
                   "(mm) | wave of the paddle's motion (mm) | paddle x rms (mm) |", "|---|---|---|---|---|---|---|"]
         for c in still_runs:
