@@ -332,6 +332,7 @@ IRR_KERNELS = ("quadratic", "cubic")   # the paper's kernel; the cubic spline fo
 # leaving and arriving Hm0 are pooled over those 11 windows (mean of the squares).  On the
 # linear flume (damping 0-0.2 per metre at fp) a perfect absorber then reads 0.8-2.9 % (seed 1;
 # 2.3-5.6 % for seeds 2-3) and R = 0.05 / 0.10 read 4.9-5.6 % / 9.7-10.1 %.
+IRR_GAUGE = 5.0    # the absorbing paddle's gauge, dp in front of it: the case's default (paddle.gauge_offset)
 IRR_SHORT = {"repeat": 5 * IRR_TP, "stop": 14.0, "starts": tuple(round(19.0 + 0.1 * i, 1) for i in range(11)),
              "t_end": 26.6}
 
@@ -376,7 +377,7 @@ def _irr_key(r: dict) -> str:
 
 def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive",
                     absorber: str = "long_wave", array: bool = False, kernel: str = "quadratic",
-                    short: bool = False, hs: float = IRR_HS) -> str:
+                    short: bool = False, hs: float = IRR_HS, gauge_offset: float = IRR_GAUGE) -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
@@ -386,7 +387,8 @@ def _irregular_case(dp: float, control: str, gains: list | None = None, boundary
     `paddle.absorber_delay`) or "dispersive" (`paddle.absorber_gain`).  array: the gauges of
     IRR_ARRAY as well.  kernel: the paper's quadratic, or the cubic spline, whose waves follow
     linear dispersion (docs/methods.md section 2).  short: the whole-repeat-period absorption
-    design of IRR_SHORT (its repeat period, stop and end).  hs: the target's Hs."""
+    design of IRR_SHORT (its repeat period, stop and end).  hs: the target's Hs.  gauge_offset:
+    the absorbing paddle's gauge distance in front of it, in dp (`paddle.gauge_offset`)."""
     w = irregular_windows()
     gauges = list(IRR_ALONG) + ([x for x in IRR_ARRAY if x not in IRR_SEP] if array else [])
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
@@ -420,6 +422,7 @@ snapshot_interval = 2.0
 type = "piston"
 control = "{control}"
 {IRR_ABSORBERS[absorber][2] if control == "absorbing" else ""}
+{f"gauge_offset = {gauge_offset:g}" if gauge_offset != IRR_GAUGE else ""}
 [wave]
 {calibration}
 type = "irregular"
@@ -557,35 +560,44 @@ def pooled_absorption(t, x, eta, starts=IRR_SHORT["starts"], length=IRR_SHORT["r
 
 
 def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: str = "cubic",
-                    hs: float = IRR_HS, calibrated: bool = False) -> dict:
+                    hs: float = IRR_HS, calibrated: bool = False, gauge_offset: float = IRR_GAUGE,
+                    gains_from: str | None = None) -> dict:
     """The absorption over whole repeat periods (IRR_SHORT): the absorbing paddle in the wall
     flume with the 20-gauge array; the same measure on the linear flume with a perfect
     absorber beside it (tools/irregular_synthetic.py).  hs: the target's Hs (the wall flume's
     IRR_HS unless asked; the linear flume's figures do not depend on it).  calibrated: the wave
     maker calibrated (`pysph-driver calibrate`'s gains) from the uncalibrated run of the same
-    design over its generation window (_short_generation)."""
+    design over its generation window (_short_generation).  gauge_offset: the absorbing paddle's
+    gauge, dp in front of it.  gains_from: with calibrated, the gains of that results.json
+    record instead (a wave maker calibrated once, with the case's gauge, then kept)."""
     from pysph_driver.paddle import StoppedWave
     sys.path.insert(0, str(REPO / "tools"))
     import irregular_synthetic as syn
     from pysph_driver.analysis import calibration_gains
     wave = wall_flume_wave(IRR_SHORT["repeat"], hs)
     gains = None
-    if calibrated:
-        base = RUNS / _irr_short_name(dp, absorber, kernel, hs)
+    if calibrated and gains_from:
+        store = json.loads((DOCS / "validation" / "results.json").read_text())
+        if "gains" not in store.get(gains_from, {}):
+            raise SystemExit(f"--irr-gains-from: results.json has no record {gains_from} with gains")
+        gains = store[gains_from]["gains"]
+    elif calibrated:
+        base = RUNS / _irr_short_name(dp, absorber, kernel, hs, gauge_offset=gauge_offset)
         if not _complete(base):
             raise SystemExit(f"calibration needs the complete run {base} (the same command without --irr-calibrated)")
         window = _short_generation_window()
         *_, xs, _, E = _separation(base, window)
         gains = calibration_gains(E, xs, 0.01, D, wave, window[0])
-    run_dir = RUNS / _irr_short_name(dp, absorber, kernel, hs, calibrated)
+    run_dir = RUNS / _irr_short_name(dp, absorber, kernel, hs, calibrated, gauge_offset)
     case = RUNS / f"{run_dir.name}.toml"
     case.parent.mkdir(parents=True, exist_ok=True)
     case.write_text(_irregular_case(dp, "absorbing", gains, absorber=absorber, array=True, kernel=kernel, short=True,
-                                    hs=hs))
+                                    hs=hs, gauge_offset=gauge_offset))
     wall = _run(case, run_dir, [], threads)
     t, xa, eta = _gauge_records(run_dir, IRR_ARRAY)
     out = {"design": "whole repeat periods", "dp": dp, "absorber": absorber, "kernel": kernel, "wall_s": wall,
-           "calibrated": calibrated, **({"gains": gains} if calibrated else {}),
+           "calibrated": calibrated, **({"gains": gains} if calibrated else {}), "gauge_offset": gauge_offset,
+           **({"gains_from": gains_from} if calibrated and gains_from else {}),
            "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": hs, "tp": IRR_TP,
            **pooled_absorption(t, xa, eta)}
     out["generation"] = _short_generation(run_dir, wave)
@@ -602,14 +614,14 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
 STILL_HS = 1e-4
 
 
-def _still_name(dp: float, control: str, absorber: str, kernel: str) -> str:
+def _still_name(dp: float, control: str, absorber: str, kernel: str, gauge_offset: float = IRR_GAUGE) -> str:
     tag = IRR_ABSORBERS[absorber][0] if control == "absorbing" else ""
-    return f"still_wall_{_kernel_tag(kernel)}{control}{tag}_repeats_array_dp{dp:g}"
+    return f"still_wall_{_kernel_tag(kernel)}{_gauge_tag(gauge_offset)}{control}{tag}_repeats_array_dp{dp:g}"
 
 
 def _still_key(r: dict) -> str:
     tag = IRR_ABSORBERS[r["absorber"]][1] if r["control"] == "absorbing" else ""
-    return f"still_{_kernel_tag(r['kernel'])}{r['control']}_{tag}dp{r['dp']:g}"
+    return f"still_{_kernel_tag(r['kernel'])}{_gauge_tag(r.get('gauge_offset', IRR_GAUGE))}{r['control']}_{tag}dp{r['dp']:g}"
 
 
 def _band_hm0(Z: np.ndarray, freq: np.ndarray, band) -> float:
@@ -619,7 +631,7 @@ def _band_hm0(Z: np.ndarray, freq: np.ndarray, band) -> float:
 
 
 def still_water(dp: float, threads: int, control: str = "absorbing", absorber: str = "delay",
-                kernel: str = "cubic") -> dict:
+                kernel: str = "cubic", gauge_offset: float = IRR_GAUGE) -> dict:
     """The wall flume of IRR_SHORT with a sea of Hs = STILL_HS: the leaving and arriving Hm0
     pooled over the absorption windows as in irregular_short, and, over 19.0-26.5 s, 0.5-1.5 fp,
     the Hm0 of the paddle gauge's record and of the wave Biesel's piston theory makes of the
@@ -628,15 +640,16 @@ def still_water(dp: float, threads: int, control: str = "absorbing", absorber: s
     from pysph_driver import waves
     from pysph_driver.analysis import _amplitude_spectra
     from pysph_driver.output import RunFile
-    run_dir = RUNS / _still_name(dp, control, absorber, kernel)
+    run_dir = RUNS / _still_name(dp, control, absorber, kernel, gauge_offset)
     case = RUNS / f"{run_dir.name}.toml"
     case.parent.mkdir(parents=True, exist_ok=True)
     case.write_text(_irregular_case(dp, control, absorber=absorber, array=True, kernel=kernel, short=True,
-                                    hs=STILL_HS))
+                                    hs=STILL_HS, gauge_offset=gauge_offset))
     wall = _run(case, run_dir, [], threads)
     t, xa, eta = _gauge_records(run_dir, IRR_ARRAY)
     out = {"design": "whole repeat periods, still water", "dp": dp, "control": control, "absorber": absorber,
-           "kernel": kernel, "hs": STILL_HS, "wall_s": wall, **pooled_absorption(t, xa, eta)}
+           "kernel": kernel, "hs": STILL_HS, "gauge_offset": gauge_offset, "wall_s": wall,
+           **pooled_absorption(t, xa, eta)}
     band = (IRR_FIRST_ORDER[0] / IRR_TP, IRR_FIRST_ORDER[1] / IRR_TP)
     window = (IRR_SHORT["starts"][0], IRR_SHORT["starts"][-1] + IRR_SHORT["repeat"])
     with RunFile(run_dir) as rf:
@@ -650,8 +663,21 @@ def still_water(dp: float, threads: int, control: str = "absorbing", absorber: s
     kd = np.asarray(waves.wavenumber(1.0 / freq, D)) * D
     out.update({"spectra_window": list(window), "Hm0_paddle_gauge": _band_hm0(Z[0], freq, band),
                 "Hm0_radiated_by_motion": _band_hm0(np.asarray(waves.biesel_piston(kd)) * Z[1], freq, band),
-                "paddle_x_rms": float(np.std(np.interp(tu, p["time"], p["x"])))})
+                "paddle_x_rms": float(np.std(rec[1])),
+                "paddle_mean_x": float(np.mean(np.interp(tu, p["time"], p["x"])))})
     return out
+
+
+def _gauge_tag(gauge_offset: float) -> str:
+    """Names of the whole-repeat-period and still-water runs and records: those with the
+    case's gauge (IRR_GAUGE dp in front of the paddle) keep their first names."""
+    return "" if abs(gauge_offset - IRR_GAUGE) < 1e-12 else f"gauge{gauge_offset:g}dp_"
+
+
+def _gauge_label(r: dict) -> str:
+    """The report's note of a record whose absorbing paddle's gauge is not the case's."""
+    g = r.get("gauge_offset", IRR_GAUGE)
+    return "" if abs(g - IRR_GAUGE) < 1e-12 else f", gauge {g:g} dp"
 
 
 def _hs_tag(hs: float) -> str:
@@ -687,13 +713,15 @@ def _short_generation(run_dir: Path, wave) -> dict:
             "f": sep.freq.tolist(), "S_incident": sep.S_I.tolist(), "S_target": tsep.S_I.tolist()}
 
 
-def _irr_short_name(dp: float, absorber: str, kernel: str, hs: float = IRR_HS, calibrated: bool = False) -> str:
-    return (f"irregular_wall_{_kernel_tag(kernel)}{_hs_tag(hs)}absorbing{IRR_ABSORBERS[absorber][0]}"
+def _irr_short_name(dp: float, absorber: str, kernel: str, hs: float = IRR_HS, calibrated: bool = False,
+                    gauge_offset: float = IRR_GAUGE) -> str:
+    return (f"irregular_wall_{_kernel_tag(kernel)}{_hs_tag(hs)}{_gauge_tag(gauge_offset)}absorbing{IRR_ABSORBERS[absorber][0]}"
             f"{'_calibrated' if calibrated else ''}_repeats_array_dp{dp:g}")
 
 
 def _irr_short_key(r: dict) -> str:
     return (f"irregular_repeats_{_kernel_tag(r['kernel'])}{_hs_tag(r.get('hs', IRR_HS))}"
+            f"{_gauge_tag(r.get('gauge_offset', IRR_GAUGE))}"
             f"{'calibrated_' if r.get('calibrated') else ''}{IRR_ABSORBERS[r['absorber']][1]}dp{r['dp']:g}")
 
 
@@ -1083,7 +1111,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
         for c in short_runs:
             lin = c["linear_flume_perfect_absorber"]
             lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g}"
-                         f"{', calibrated' if c.get('calibrated') else ''} | "
+                         f"{', calibrated' if c.get('calibrated') else ''}{_gauge_label(c)} | "
                          f"{c['hs']:g} | {1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_from_paddle']:.2f} | "
                          f"**{100 * c['ratio']:.1f} %** | {100 * min(c['ratio_per_window']):.1f}-"
                          f"{100 * max(c['ratio_per_window']):.1f} % | "
@@ -1101,14 +1129,15 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   "Biesel's piston theory makes of the paddle's motion (T(kd) times its displacement; both records "
                   "without their linear trend).", "",
                   "| paddle, kernel, dp (m) | Hm0 leaving (mm) | Hm0 arriving (mm) | residual (mm) | paddle gauge "
-                  "(mm) | wave of the paddle's motion (mm) | paddle x rms (mm) |", "|---|---|---|---|---|---|---|"]
+                  "(mm) | wave of the paddle's motion (mm) | paddle x: rms without trend / mean (mm) |",
+                  "|---|---|---|---|---|---|---|"]
         for c in still_runs:
             who = (f"absorbing ({IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'})"
                    if c["control"] == "absorbing" else "plain piston")
-            lines.append(f"| {who}, {c['kernel']}, {c['dp']:g} | {1e3 * c['Hm0_from_paddle']:.2f} | "
+            lines.append(f"| {who}, {c['kernel']}, {c['dp']:g}{_gauge_label(c)} | {1e3 * c['Hm0_from_paddle']:.2f} | "
                          f"{1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_noise']:.2f} | "
                          f"{1e3 * c['Hm0_paddle_gauge']:.2f} | {1e3 * c['Hm0_radiated_by_motion']:.2f} | "
-                         f"{1e3 * c['paddle_x_rms']:.2f} |")
+                         f"{1e3 * c['paddle_x_rms']:.2f} / {1e3 * c.get('paddle_mean_x', math.nan):.1f} |")
         lines.append("")
     dn = results.get("density")
     if dn:
@@ -1152,6 +1181,10 @@ def main() -> int:
     ap.add_argument("--irr-calibrated", action="store_true",
                     help="irregular: the generation again with the flume's calibration from the run at --irr-dp; "
                          "irregular_absorption: the run with the calibration from the uncalibrated one")
+    ap.add_argument("--irr-gauge-offset", type=float, default=IRR_GAUGE,
+                    help="irregular_absorption, still_water: the absorbing paddle's gauge, dp in front of it")
+    ap.add_argument("--irr-gains-from", default=None,
+                    help="irregular_absorption with --irr-calibrated: the gains of this results.json record")
     ap.add_argument("--still-control", choices=("absorbing", "none"), default="absorbing",
                     help="still_water: the paddle (absorbing, with --irr-absorber and --irr-kernel; or a plain piston)")
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
@@ -1168,6 +1201,10 @@ def main() -> int:
     args = ap.parse_args()
     if args.irr_hs != IRR_HS and args.only != "irregular_absorption":
         raise SystemExit("--irr-hs: only with --only irregular_absorption")
+    if args.irr_gains_from and not (args.irr_calibrated and args.only == "irregular_absorption"):
+        raise SystemExit("--irr-gains-from: only with --only irregular_absorption --irr-calibrated")
+    if args.irr_gauge_offset != IRR_GAUGE and args.only not in ("irregular_absorption", "still_water"):
+        raise SystemExit("--irr-gauge-offset: only with --only irregular_absorption or still_water")
     if not 0.0 < args.irr_hs < 0.5 * D:
         raise SystemExit(f"--irr-hs: {args.irr_hs:g} m is not between 0 and half the depth ({0.5 * D:g} m)")
     RUNS.mkdir(parents=True, exist_ok=True)
@@ -1206,12 +1243,14 @@ def main() -> int:
     if args.only == "irregular_absorption":   # one run: only on request
         print("irregular absorption over whole repeat periods:")
         short = irregular_short(args.irr_dp, args.threads, "delay" if args.irr_absorber_delay else args.irr_absorber,
-                                args.irr_kernel, args.irr_hs, args.irr_calibrated)
+                                args.irr_kernel, args.irr_hs, args.irr_calibrated, args.irr_gauge_offset,
+                                args.irr_gains_from)
     still = None
     if args.only == "still_water":      # one run: only on request
         print("the wall flume in still water:")
         still = still_water(args.irr_dp, args.threads, args.still_control,
-                            "delay" if args.irr_absorber_delay else args.irr_absorber, args.irr_kernel)
+                            "delay" if args.irr_absorber_delay else args.irr_absorber, args.irr_kernel,
+                            args.irr_gauge_offset)
     dens = None
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
