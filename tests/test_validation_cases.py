@@ -70,6 +70,46 @@ def test_wall_flume_cases_load(validate, absorber):
         == "irregular_wall_cubic_absorbing" + validate.IRR_ABSORBERS[absorber][0] + "_calibrated_dp0.01"
 
 
+def test_still_water_and_gauge_offset_cases(validate):
+    """The still-water runs (stop 28) are the whole-repeat-period design with a sea too small
+    to matter, and the gauge offset reaches the case, its runs and records by name."""
+    from pysph_driver.case import case_from_text, validate_case
+    for control in ("absorbing", "none"):
+        still = case_from_text(validate._irregular_case(0.01, control, absorber="delay", array=True, kernel="cubic",
+                                                        short=True, hs=validate.STILL_HS), control)
+        validate_case(still)
+        assert still.wave.hs == pytest.approx(1e-4) and still.paddle.control == control
+        assert still.paddle.gauge_offset == pytest.approx(5.0)         # the case's default gauge
+    far = case_from_text(validate._irregular_case(0.01, "absorbing", absorber="delay", array=True, kernel="cubic",
+                                                  short=True, hs=0.03, gauge_offset=10), "far")
+    validate_case(far)
+    assert far.paddle.gauge_offset == pytest.approx(10.0) and far.paddle.absorber_delay
+    names = {validate._still_name(0.01, "absorbing", "delay", "cubic"), validate._still_name(0.01, "none", "delay", "cubic"),
+             validate._still_name(0.01, "absorbing", "delay", "cubic", 10),
+             validate._irr_short_name(0.01, "delay", "cubic", 0.03, True, 10),
+             validate._irr_short_name(0.01, "delay", "cubic", 0.03, True)}
+    assert len(names) == 5
+    # the records of the case's gauge keep their stop-27 keys
+    assert validate._irr_short_key({"dp": 0.01, "absorber": "delay", "kernel": "cubic", "hs": 0.03, "calibrated": True}) \
+        == "irregular_repeats_cubic_hs0.03_calibrated_delay_dp0.01"
+    assert validate._irr_short_key({"dp": 0.01, "absorber": "delay", "kernel": "cubic", "hs": 0.03, "calibrated": True,
+                                    "gauge_offset": 10.0}) == "irregular_repeats_cubic_hs0.03_gauge10dp_calibrated_delay_dp0.01"
+    assert validate._still_key({"dp": 0.01, "absorber": "delay", "kernel": "cubic", "control": "none"}) \
+        == "still_cubic_none_dp0.01"
+
+
+def test_band_hm0_of_a_sine(validate):
+    """Hm0 over a band from the amplitude spectrum: a sine of amplitude a on a bin gives
+    4 sqrt(a^2 / 2); one outside the band gives nothing."""
+    import numpy as np
+    from pysph_driver.analysis import _amplitude_spectra
+    t = 0.01 * np.arange(750)                 # 7.5 s: 0.8 Hz and 2.4 Hz on bins
+    a = 1e-3
+    freq, Z, _ = _amplitude_spectra(a * np.sin(2 * np.pi * 0.8 * t) + 5e-4 * np.sin(2 * np.pi * 2.4 * t), 0.01)
+    assert validate._band_hm0(Z, freq, (0.5, 1.5)) == pytest.approx(4 * math.sqrt(a * a / 2), rel=1e-9)
+    assert validate._band_hm0(Z, freq, (0.9, 1.5)) < 1e-12
+
+
 def test_wall_flume_windows(validate):
     w = validate.irregular_windows()
     g0, g1 = w["generation"]

@@ -621,7 +621,8 @@ def _still_name(dp: float, control: str, absorber: str, kernel: str, gauge_offse
 
 def _still_key(r: dict) -> str:
     tag = IRR_ABSORBERS[r["absorber"]][1] if r["control"] == "absorbing" else ""
-    return f"still_{_kernel_tag(r['kernel'])}{_gauge_tag(r.get('gauge_offset', IRR_GAUGE))}{r['control']}_{tag}dp{r['dp']:g}"
+    gauge = _gauge_tag(r.get("gauge_offset", IRR_GAUGE))
+    return f"still_{_kernel_tag(r['kernel'])}{gauge}{r['control']}_{tag}dp{r['dp']:g}"
 
 
 def _band_hm0(Z: np.ndarray, freq: np.ndarray, band) -> float:
@@ -715,7 +716,8 @@ def _short_generation(run_dir: Path, wave) -> dict:
 
 def _irr_short_name(dp: float, absorber: str, kernel: str, hs: float = IRR_HS, calibrated: bool = False,
                     gauge_offset: float = IRR_GAUGE) -> str:
-    return (f"irregular_wall_{_kernel_tag(kernel)}{_hs_tag(hs)}{_gauge_tag(gauge_offset)}absorbing{IRR_ABSORBERS[absorber][0]}"
+    return (f"irregular_wall_{_kernel_tag(kernel)}{_hs_tag(hs)}{_gauge_tag(gauge_offset)}"
+            f"absorbing{IRR_ABSORBERS[absorber][0]}"
             f"{'_calibrated' if calibrated else ''}_repeats_array_dp{dp:g}")
 
 
