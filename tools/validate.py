@@ -1139,7 +1139,7 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
             lines.append(f"| {who}, {c['kernel']}, {c['dp']:g}{_gauge_label(c)} | {1e3 * c['Hm0_from_paddle']:.2f} | "
                          f"{1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_noise']:.2f} | "
                          f"{1e3 * c['Hm0_paddle_gauge']:.2f} | {1e3 * c['Hm0_radiated_by_motion']:.2f} | "
-                         f"{1e3 * c['paddle_x_rms']:.2f} / {1e3 * c.get('paddle_mean_x', math.nan):.1f} |")
+                         f"{1e3 * c['paddle_x_rms']:.2f} / {round(1e3 * c.get('paddle_mean_x', math.nan), 1) + 0.0:.1f} |")
         lines.append("")
     dn = results.get("density")
     if dn:
