@@ -422,7 +422,7 @@ snapshot_interval = 2.0
 type = "piston"
 control = "{control}"
 {IRR_ABSORBERS[absorber][2] if control == "absorbing" else ""}
-{f"gauge_offset = {gauge_offset:g}" if gauge_offset != IRR_GAUGE else ""}
+{f"gauge_offset = {gauge_offset:g}" if _gauge_tag(gauge_offset) else ""}
 [wave]
 {calibration}
 type = "irregular"
@@ -1127,7 +1127,8 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                   f"The design above with a sea of Hs = {1e3 * STILL_HS:g} mm (`python tools/validate.py --only "
                   "still_water [--still-control none]`): what leaves the paddle over the same windows is what "
                   "the flume and its paddle make by themselves. Beside the array's pooled leaving and arriving "
-                  "Hm0 (0.5-1.5 fp), over 19.0-26.5 s: the Hm0 of the paddle gauge's record, and of the wave "
+                  f"Hm0 (0.5-1.5 fp), over {still_runs[0]['spectra_window'][0]:g}-"
+                  f"{still_runs[0]['spectra_window'][1]:g} s: the Hm0 of the paddle gauge's record, and of the wave "
                   "Biesel's piston theory makes of the paddle's motion (T(kd) times its displacement; both records "
                   "without their linear trend).", "",
                   "| paddle, kernel, dp (m) | Hm0 leaving (mm) | Hm0 arriving (mm) | residual (mm) | paddle gauge "
