@@ -741,7 +741,7 @@ def linear_paddle_elevation(stroke, dt: float, depth: float, x: float, g: float 
     return np.fft.irfft(np.fft.rfft(s - s[0], n) * h, n)[: s.size]
 
 
-def paddle_response(stroke, eta_gauge, dt: float, depth: float, gauge_offset: float, band,
+def paddle_response(stroke, eta_gauge, dt: float, depth: float, gauge_offset, band,
                     bands: int = 8, window=None, taper: float = 1.0, g: float = G) -> PaddleResponse:
     """The paddle's transfer function at its absorption gauge relative to linear theory.
 
@@ -751,7 +751,8 @@ def paddle_response(stroke, eta_gauge, dt: float, depth: float, gauge_offset: fl
     measured one are tapered alike over the last `taper` seconds of the window, transformed,
     and compared band by band: response = sum Z_m conj(Z_l) / sum |Z_l|^2, the least-squares
     complex gain of the band.  Physical flumes calibrate their absorbers the same way
-    (Schaffer & Klopman 2000, Sec. 5)."""
+    (Schaffer & Klopman 2000, Sec. 5).  gauge_offset: the gauge's distance, or the distances
+    of a strip of gauges whose mean eta_gauge is."""
     s, e = _record("stroke", stroke, 1), _record("eta_gauge", eta_gauge, 1)
     if s.size != e.size:
         raise ValueError("stroke and eta_gauge need the same length")
@@ -761,7 +762,8 @@ def paddle_response(stroke, eta_gauge, dt: float, depth: float, gauge_offset: fl
         raise ValueError("band needs 0 < f_low < f_high")
     if bands < 1:
         raise ValueError("bands must be >= 1")
-    lin = linear_paddle_elevation(s, dt, depth, gauge_offset, g)
+    offsets = np.atleast_1d(np.asarray(gauge_offset, dtype=float))     # a strip of gauges: their mean
+    lin = np.mean([linear_paddle_elevation(s, dt, depth, D, g) for D in offsets], axis=0)
     t = dt * np.arange(s.size)
     w0, w1 = _window(window) or (0.0, float(t[-1]))
     keep = (t >= w0) & (t <= w1)
@@ -783,4 +785,4 @@ def paddle_response(stroke, eta_gauge, dt: float, depth: float, gauge_offset: fl
         centres.append(0.5 * (a + b))
         resp.append(cross / pl if pl > 0 else np.nan)
         coh.append(abs(cross) ** 2 / (pl * pm) if pl > 0 and pm > 0 else 0.0)
-    return PaddleResponse(np.asarray(centres), np.asarray(resp), np.asarray(coh), (w0, w1), float(gauge_offset))
+    return PaddleResponse(np.asarray(centres), np.asarray(resp), np.asarray(coh), (w0, w1), float(np.mean(offsets)))

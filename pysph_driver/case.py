@@ -192,6 +192,10 @@ class Paddle:
     z_top: float | None = spec(None, unit="m", doc="upper end (default: the tank height)")
     control: str = spec("absorbing", doc="none (plain piston, Eq. 11-12) or absorbing (Eq. 13-17)", choices=CONTROLS)
     gauge_offset: float = spec(5.0, doc="absorption gauge distance in front of the paddle, in dp", gt=0.0)
+    gauge_count: int = spec(1, doc="absorption gauges: a strip of this many, gauge_spacing apart from gauge_offset "
+                            "on, whose mean elevation (and mean target) the absorber uses; the delay is the strip's "
+                            "mean distance over sqrt(g d)", ge=1, le=64)
+    gauge_spacing: float = spec(5.0, doc="distance between the absorption strip's gauges, in dp", gt=0.0)
     drift_correction: bool = spec(False, doc="pull the mean paddle position back to rest (Schaffer & Klopman 2000)")
     drift_time_constant: float = spec(20.0, unit="s", doc="time constant of the drift correction", gt=0.0)
     absorber_highpass: float = spec(0.0, unit="s", doc="absorbing: time constant of a high-pass on eta_R "

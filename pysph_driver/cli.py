@@ -392,6 +392,7 @@ def _cmd_paddle_response(args) -> int:
     pa, dt = case.paddle, case.time.probe_interval
     depth = case.water.still_water_depth - bed_height(case.flume.bed, pa.x)
     offset = pa.gauge_offset * case.particles.dp
+    offsets = offset + pa.gauge_spacing * case.particles.dp * np.arange(pa.gauge_count)   # a strip: its mean
     f0 = 1.0 / (case.wave.tp if case.wave.type == "irregular" else case.wave.period)
     band = args.band or (0.5 * f0, 1.5 * f0)
     t, eta = np.asarray(p["time"]), np.asarray(p["eta_measured"])
@@ -404,11 +405,12 @@ def _cmd_paddle_response(args) -> int:
     window = tuple(args.window) if args.window else (0.0, min(back, float(t[-1])))
     tu = dt * np.arange(int(math.floor(min(window[1], t[-1]) / dt)) + 1)
     try:
-        r = paddle_response(np.interp(tu, t, p["x"]), np.interp(tu, t[ok], eta[ok]), dt, depth, offset,
+        r = paddle_response(np.interp(tu, t, p["x"]), np.interp(tu, t[ok], eta[ok]), dt, depth, offsets,
                             band, args.bands, window, g=case.physics.g)
     except ValueError as e:
         raise InputError(str(e), str(run)) from None
-    print(f"# the paddle's wave at its gauge ({offset:g} m) against linear theory (Biesel + near field), "
+    where = f"{offset:g} m" if pa.gauge_count == 1 else f"mean of {pa.gauge_count} from {offset:g} to {offsets[-1]:g} m"
+    print(f"# the paddle's wave at its gauge ({where}) against linear theory (Biesel + near field), "
           f"{r.window[0]:g}-{r.window[1]:g} s of {run}")
     print(f"# {'f (Hz)':>8} {'gain':>7} {'phase':>7} {'coherence':>9}")
     for (f, gain, ph), c in zip(r.rows(), r.coherence):

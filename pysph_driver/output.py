@@ -171,6 +171,8 @@ class RunWriter:
                 g.create_dataset(k, shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
             g.attrs["x_rest"] = self.case.paddle.x
             g.attrs["gauge_offset"] = self.case.paddle.gauge_offset * self.case.particles.dp
+            g.attrs["gauge_count"] = self.case.paddle.gauge_count
+            g.attrs["gauge_spacing"] = self.case.paddle.gauge_spacing * self.case.particles.dp
             g.attrs["zero"] = p.paddle_zero
             g.attrs["control"] = self.case.paddle.control
         nf = len(p.force_names)

@@ -74,8 +74,26 @@ class _PistonBase:
     _next: tuple[float, float] = (0.0, 0.0)
     _rec: dict = field(default_factory=dict)
 
+    gauge_count: int = 1       # a strip of gauges, gauge_spacing apart from gauge_offset on
+    gauge_spacing: float = 0.0
+
     def gauge_position(self) -> float | None:
         return self.x_rest + self.x + self.gauge_offset
+
+    def gauge_offsets(self) -> np.ndarray:
+        """Distances of the absorption gauges in front of the paddle: one, or a strip whose
+        mean elevation is what the controller is told (the SPH surface next to the paddle
+        moves by itself in the wave band; the mean over a strip averages that motion out)."""
+        return self.gauge_offset + self.gauge_spacing * np.arange(self.gauge_count)
+
+    def gauge_positions(self) -> np.ndarray:
+        return self.x_rest + self.x + self.gauge_offsets()
+
+    def _target_at_gauges(self, t: float) -> float:
+        """The target elevation at the (moving) gauges, averaged as the measurement is."""
+        if self.gauge_count == 1:
+            return float(self.wave.elevation(self.x + self.gauge_offset, t))
+        return float(np.mean(self.wave.elevation(self.x + self.gauge_offsets(), t)))
 
     def commit(self) -> None:
         self.x, self.u = self._next
@@ -106,7 +124,7 @@ class PlainPiston(_PistonBase):
         return piston(xm, um), piston(xe, ue)
 
     def observe(self, t: float, eta_measured: float) -> None:
-        target = float(self.wave.elevation(self.x + self.gauge_offset, t))
+        target = self._target_at_gauges(t)
         self._rec = {"u_target": float(self.wave.paddle_velocity(t)), "eta_target": target,
                      "eta_measured": eta_measured, "eta_reflected": target - eta_measured}
 
@@ -145,7 +163,7 @@ class AbsorbingPiston(_PistonBase):
         return piston(0.5 * (self.x + x_new), 0.5 * (self.u + u_new)), piston(x_new, u_new)
 
     def observe(self, t: float, eta_measured: float) -> None:
-        target = float(self.wave.elevation(self.x + self.gauge_offset, t))   # moving gauge
+        target = self._target_at_gauges(t)   # moving gauge
         if math.isfinite(eta_measured):
             eta_r = target - eta_measured                                   # Eq. 13
             if self.highpass_time_constant > 0.0:
@@ -347,6 +365,9 @@ def absorber_reflection(response, f, depth: float, gauge_offset: float, g: float
     gives (R + A) / R = (1 - K e^{ikD}) / (1 + K e^{-ikD}): the absorption is exact when
     K = e^{-ikD}, i.e. the gain w / T(kd) (Schaffer & Klopman 2000) and the delay D / c.
 
+    `gauge_offset` may be a sequence, a strip of gauges whose mean elevation is used: the
+    gauge's terms (e^{-ikD}, cos kD, E) become their means over the strip.
+
     `near_field`: the gauge also reads the paddle's local wave, E X (waves.piston_near_field,
     in phase with the displacement X).  `paddle_response` rho (complex, per f): the wave of the
     paddle as its gauge reads it, relative to that theory (analysis.paddle_response).  Then,
@@ -358,10 +379,12 @@ def absorber_reflection(response, f, depth: float, gauge_offset: float, g: float
     om = 2.0 * np.pi * f
     T = np.asarray(waves.biesel_piston(k * depth))
     s = math.sqrt(g / depth)
-    E = np.asarray(waves.piston_near_field(f, depth, gauge_offset, g)) if near_field else 0.0
+    offsets = np.atleast_1d(np.asarray(gauge_offset, dtype=float))
+    E = np.mean([np.asarray(waves.piston_near_field(f, depth, D, g)) for D in offsets], axis=0) if near_field else 0.0
     H, rho = np.asarray(response), np.asarray(paddle_response)
-    P = rho * (1j * T * np.exp(-1j * k * gauge_offset) + E)
-    return np.abs(1.0 - 2.0 * s * H * rho * 1j * T * np.cos(k * gauge_offset) / (1j * om + s * H * P))
+    P = rho * (1j * T * np.mean([np.exp(-1j * k * D) for D in offsets], axis=0) + E)
+    cos_kd = np.mean([np.cos(k * D) for D in offsets], axis=0)
+    return np.abs(1.0 - 2.0 * s * H * rho * 1j * T * cos_kd / (1j * om + s * H * P))
 
 
 def shelf_response(f, level: float, pole: float, delay: float):
@@ -380,7 +403,7 @@ class DispersiveFit:
     kr_long_wave: float   # the same with the long-wave gain and the delay D / sqrt(g d)
 
 
-def fit_dispersive_absorber(depth: float, gauge_offset: float, band, g: float = waves.G,
+def fit_dispersive_absorber(depth: float, gauge_offset, band, g: float = waves.G,
                             paddle_response=None) -> DispersiveFit:
     """A causal filter H(s) e^{-s tau}, H(s) = a + (1 - a) / (1 + s / w_p), that brings the
     long-wave correction eta_R sqrt(g/d) to the exact one over the band.
@@ -405,7 +428,7 @@ def fit_dispersive_absorber(depth: float, gauge_offset: float, band, g: float = 
         tab = np.asarray(paddle_response, dtype=float)
         rho = np.interp(f, tab[:, 0], tab[:, 1]) * np.exp(1j * np.radians(np.interp(f, tab[:, 0], tab[:, 2])))
     c0 = math.sqrt(g * depth)
-    tau0 = gauge_offset / c0
+    tau0 = float(np.mean(gauge_offset)) / c0    # a strip: its mean distance
     # search ranges: the level, the pole (log) and the delay, refined around the best point
     # a measured paddle that lags may need a phase lead: a high shelf, a > 1
     a_max = 2.0 if near else 1.0

@@ -75,8 +75,9 @@ class Probes:
             if self.gauge_x.size:
                 lev = engine.free_surface(self.gauge_x)
                 self.gauge_zero = np.where(np.isfinite(lev), lev, self.still_level)
-            if self.paddle is not None and self.paddle.gauge_position() is not None:
-                lev = engine.free_surface(np.array([self.paddle.gauge_position()]))[0]
+            xs = self._paddle_gauges()
+            if xs is not None:
+                lev = float(np.mean(engine.free_surface(xs)))
                 self.paddle_zero = lev if math.isfinite(lev) else self.still_level
         self.gauges = Series("gauges", self.gauge_x.size)
         self.paddle_series = Series("paddle", len(PADDLE_FIELDS))
@@ -101,12 +102,22 @@ class Probes:
 
     def paddle_eta(self) -> float:
         """Elevation at the paddle gauge now (NaN if the gauge is dry or there is no paddle)."""
+        xs = self._paddle_gauges()
+        if xs is None:
+            return math.nan
+        # a strip of gauges: their mean (NaN if one is dry: the absorber then holds its last eta_R)
+        return float(np.mean(self.engine.free_surface(xs))) - self.paddle_zero
+
+    def _paddle_gauges(self) -> np.ndarray | None:
+        """x of the paddle's absorption gauge(s) now: a controller may give a strip
+        (gauge_positions()), else its one gauge_position(); None without a gauge."""
         if self.paddle is None:
-            return math.nan
+            return None
+        strip = getattr(self.paddle, "gauge_positions", None)
+        if strip is not None:
+            return np.asarray(strip(), dtype=float)
         xg = self.paddle.gauge_position()
-        if xg is None:
-            return math.nan
-        return float(self.engine.free_surface(np.array([xg]))[0] - self.paddle_zero)
+        return None if xg is None else np.array([xg], dtype=float)
 
     def after_step(self, dt: float) -> None:
         """Integrate the overtopping discharge over the step just taken."""

@@ -42,7 +42,7 @@ class RunResult:
     out_dir: Path | None
 
 
-def _dispersive_absorber(case: Case, depth: float, offset: float) -> dict:
+def _dispersive_absorber(case: Case, depth: float, offset) -> dict:
     """The absorbing piston's filter settings for `paddle.absorber_gain = "dispersive"`."""
     pa = case.paddle
     if pa.absorber_gain != "dispersive":
@@ -64,6 +64,8 @@ def make_controllers(case: Case, particles, motion=None) -> dict:
     dp = case.particles.dp
     if pa.type != "none":
         offset = pa.gauge_offset * dp
+        strip = {"gauge_count": pa.gauge_count, "gauge_spacing": pa.gauge_spacing * dp}
+        offsets = offset + strip["gauge_spacing"] * np.arange(pa.gauge_count)   # the absorption gauges
         depth = case.water.still_water_depth - bed_height(case.flume.bed, pa.x)
         if pa.type == "prescribed":
             t, x, u = motion
@@ -79,17 +81,17 @@ def make_controllers(case: Case, particles, motion=None) -> dict:
             if case.wave.stop_time is not None:
                 wave = pad.StoppedWave(wave, case.wave.stop_time, case.wave.ramp or case.wave.period)
             if pa.control == "absorbing":
-                shelf = _dispersive_absorber(case, depth, offset)
+                shelf = _dispersive_absorber(case, depth, offsets)
                 out["paddle"] = pad.AbsorbingPiston(
-                    x_rest=pa.x, gauge_offset=offset, wave=wave,
+                    x_rest=pa.x, gauge_offset=offset, wave=wave, **strip,
                     depth=pa.absorption_depth or depth, g=case.physics.g,
                     drift_correction=pa.drift_correction,
                     drift_time_constant=pa.drift_time_constant,
                     highpass_time_constant=pa.absorber_highpass,
-                    **(shelf or {"delay": offset / math.sqrt(case.physics.g * (pa.absorption_depth or depth))
+                    **(shelf or {"delay": float(np.mean(offsets)) / math.sqrt(case.physics.g * (pa.absorption_depth or depth))
                                  if pa.absorber_delay else 0.0}))
             else:
-                out["paddle"] = pad.PlainPiston(x_rest=pa.x, gauge_offset=offset, wave=wave)
+                out["paddle"] = pad.PlainPiston(x_rest=pa.x, gauge_offset=offset, wave=wave, **strip)
     for gt in case.flume.gates:
         out[gt.name] = pad.Gate(group=gt.name, velocity=tuple(gt.velocity), start_time=gt.start_time)
     return out

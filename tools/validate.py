@@ -333,6 +333,7 @@ IRR_KERNELS = ("quadratic", "cubic")   # the paper's kernel; the cubic spline fo
 # linear flume (damping 0-0.2 per metre at fp) a perfect absorber then reads 0.8-2.9 % (seed 1;
 # 2.3-5.6 % for seeds 2-3) and R = 0.05 / 0.10 read 4.9-5.6 % / 9.7-10.1 %.
 IRR_GAUGE = 5.0    # the absorbing paddle's gauge, dp in front of it: the case's default (paddle.gauge_offset)
+IRR_GAUGE_SPACING = 5.0   # a strip of absorption gauges (`--irr-gauge-count`): the case's paddle.gauge_spacing
 IRR_SHORT = {"repeat": 5 * IRR_TP, "stop": 14.0, "starts": tuple(round(19.0 + 0.1 * i, 1) for i in range(11)),
              "t_end": 26.6}
 
@@ -377,7 +378,8 @@ def _irr_key(r: dict) -> str:
 
 def _irregular_case(dp: float, control: str, gains: list | None = None, boundary: str = "repulsive",
                     absorber: str = "long_wave", array: bool = False, kernel: str = "quadratic",
-                    short: bool = False, hs: float = IRR_HS, gauge_offset: float = IRR_GAUGE) -> str:
+                    short: bool = False, hs: float = IRR_HS, gauge_offset: float = IRR_GAUGE,
+                    gauge_count: int = 1) -> str:
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
@@ -388,7 +390,9 @@ def _irregular_case(dp: float, control: str, gains: list | None = None, boundary
     IRR_ARRAY as well.  kernel: the paper's quadratic, or the cubic spline, whose waves follow
     linear dispersion (docs/methods.md section 2).  short: the whole-repeat-period absorption
     design of IRR_SHORT (its repeat period, stop and end).  hs: the target's Hs.  gauge_offset:
-    the absorbing paddle's gauge distance in front of it, in dp (`paddle.gauge_offset`)."""
+    the absorbing paddle's gauge distance in front of it, in dp (`paddle.gauge_offset`).
+    gauge_count: a strip of that many gauges, IRR_GAUGE_SPACING dp apart from gauge_offset on
+    (`paddle.gauge_count`)."""
     w = irregular_windows()
     gauges = list(IRR_ALONG) + ([x for x in IRR_ARRAY if x not in IRR_SEP] if array else [])
     t_end = w["t_end"] if gains is None else w["generation"][1] + 0.2
@@ -422,7 +426,8 @@ snapshot_interval = 2.0
 type = "piston"
 control = "{control}"
 {IRR_ABSORBERS[absorber][2] if control == "absorbing" else ""}
-{f"gauge_offset = {gauge_offset:g}" if _gauge_tag(gauge_offset) else ""}
+{f"gauge_offset = {gauge_offset:g}" if abs(gauge_offset - IRR_GAUGE) > 1e-12 else ""}
+{f"gauge_count = {gauge_count}" if gauge_count > 1 else ""}
 [wave]
 {calibration}
 type = "irregular"
@@ -561,14 +566,14 @@ def pooled_absorption(t, x, eta, starts=IRR_SHORT["starts"], length=IRR_SHORT["r
 
 def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: str = "cubic",
                     hs: float = IRR_HS, calibrated: bool = False, gauge_offset: float = IRR_GAUGE,
-                    gains_from: str | None = None) -> dict:
+                    gains_from: str | None = None, gauge_count: int = 1) -> dict:
     """The absorption over whole repeat periods (IRR_SHORT): the absorbing paddle in the wall
     flume with the 20-gauge array; the same measure on the linear flume with a perfect
     absorber beside it (tools/irregular_synthetic.py).  hs: the target's Hs (the wall flume's
     IRR_HS unless asked; the linear flume's figures do not depend on it).  calibrated: the wave
     maker calibrated (`pysph-driver calibrate`'s gains) from the uncalibrated run of the same
     design over its generation window (_short_generation).  gauge_offset: the absorbing paddle's
-    gauge, dp in front of it.  gains_from: with calibrated, the gains of that results.json
+    gauge, dp in front of it (gauge_count: a strip of them).  gains_from: with calibrated, the gains of that results.json
     record instead (a wave maker calibrated once, with the case's gauge, then kept)."""
     from pysph_driver.paddle import StoppedWave
     sys.path.insert(0, str(REPO / "tools"))
@@ -582,21 +587,22 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
             raise SystemExit(f"--irr-gains-from: results.json has no record {gains_from} with gains")
         gains = store[gains_from]["gains"]
     elif calibrated:
-        base = RUNS / _irr_short_name(dp, absorber, kernel, hs, gauge_offset=gauge_offset)
+        base = RUNS / _irr_short_name(dp, absorber, kernel, hs, gauge_offset=gauge_offset, gauge_count=gauge_count)
         if not _complete(base):
             raise SystemExit(f"calibration needs the complete run {base} (the same command without --irr-calibrated)")
         window = _short_generation_window()
         *_, xs, _, E = _separation(base, window)
         gains = calibration_gains(E, xs, 0.01, D, wave, window[0])
-    run_dir = RUNS / _irr_short_name(dp, absorber, kernel, hs, calibrated, gauge_offset)
+    run_dir = RUNS / _irr_short_name(dp, absorber, kernel, hs, calibrated, gauge_offset, gauge_count)
     case = RUNS / f"{run_dir.name}.toml"
     case.parent.mkdir(parents=True, exist_ok=True)
     case.write_text(_irregular_case(dp, "absorbing", gains, absorber=absorber, array=True, kernel=kernel, short=True,
-                                    hs=hs, gauge_offset=gauge_offset))
+                                    hs=hs, gauge_offset=gauge_offset, gauge_count=gauge_count))
     wall = _run(case, run_dir, [], threads)
     t, xa, eta = _gauge_records(run_dir, IRR_ARRAY)
     out = {"design": "whole repeat periods", "dp": dp, "absorber": absorber, "kernel": kernel, "wall_s": wall,
            "calibrated": calibrated, **({"gains": gains} if calibrated else {}), "gauge_offset": gauge_offset,
+           **({"gauge_count": gauge_count} if gauge_count > 1 else {}),
            **({"gains_from": gains_from} if calibrated and gains_from else {}),
            "repeat_period": IRR_SHORT["repeat"], "stop_time": IRR_SHORT["stop"], "hs": hs, "tp": IRR_TP,
            **pooled_absorption(t, xa, eta)}
@@ -614,14 +620,15 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
 STILL_HS = 1e-4
 
 
-def _still_name(dp: float, control: str, absorber: str, kernel: str, gauge_offset: float = IRR_GAUGE) -> str:
+def _still_name(dp: float, control: str, absorber: str, kernel: str, gauge_offset: float = IRR_GAUGE,
+                gauge_count: int = 1) -> str:
     tag = IRR_ABSORBERS[absorber][0] if control == "absorbing" else ""
-    return f"still_wall_{_kernel_tag(kernel)}{_gauge_tag(gauge_offset)}{control}{tag}_repeats_array_dp{dp:g}"
+    return f"still_wall_{_kernel_tag(kernel)}{_gauge_tag(gauge_offset, gauge_count)}{control}{tag}_repeats_array_dp{dp:g}"
 
 
 def _still_key(r: dict) -> str:
     tag = IRR_ABSORBERS[r["absorber"]][1] if r["control"] == "absorbing" else ""
-    gauge = _gauge_tag(r.get("gauge_offset", IRR_GAUGE))
+    gauge = _gauge_tag(r.get("gauge_offset", IRR_GAUGE), r.get("gauge_count", 1))
     return f"still_{_kernel_tag(r['kernel'])}{gauge}{r['control']}_{tag}dp{r['dp']:g}"
 
 
@@ -632,7 +639,7 @@ def _band_hm0(Z: np.ndarray, freq: np.ndarray, band) -> float:
 
 
 def still_water(dp: float, threads: int, control: str = "absorbing", absorber: str = "delay",
-                kernel: str = "cubic", gauge_offset: float = IRR_GAUGE) -> dict:
+                kernel: str = "cubic", gauge_offset: float = IRR_GAUGE, gauge_count: int = 1) -> dict:
     """The wall flume of IRR_SHORT with a sea of Hs = STILL_HS: the leaving and arriving Hm0
     pooled over the absorption windows as in irregular_short, and, over 19.0-26.5 s, 0.5-1.5 fp,
     the Hm0 of the paddle gauge's record and of the wave Biesel's piston theory makes of the
@@ -641,15 +648,16 @@ def still_water(dp: float, threads: int, control: str = "absorbing", absorber: s
     from pysph_driver import waves
     from pysph_driver.analysis import _amplitude_spectra
     from pysph_driver.output import RunFile
-    run_dir = RUNS / _still_name(dp, control, absorber, kernel, gauge_offset)
+    run_dir = RUNS / _still_name(dp, control, absorber, kernel, gauge_offset, gauge_count)
     case = RUNS / f"{run_dir.name}.toml"
     case.parent.mkdir(parents=True, exist_ok=True)
     case.write_text(_irregular_case(dp, control, absorber=absorber, array=True, kernel=kernel, short=True,
-                                    hs=STILL_HS, gauge_offset=gauge_offset))
+                                    hs=STILL_HS, gauge_offset=gauge_offset, gauge_count=gauge_count))
     wall = _run(case, run_dir, [], threads)
     t, xa, eta = _gauge_records(run_dir, IRR_ARRAY)
     out = {"design": "whole repeat periods, still water", "dp": dp, "control": control, "absorber": absorber,
            "kernel": kernel, "hs": STILL_HS, "gauge_offset": gauge_offset, "wall_s": wall,
+           **({"gauge_count": gauge_count} if gauge_count > 1 else {}),
            **pooled_absorption(t, xa, eta)}
     band = (IRR_FIRST_ORDER[0] / IRR_TP, IRR_FIRST_ORDER[1] / IRR_TP)
     window = (IRR_SHORT["starts"][0], IRR_SHORT["starts"][-1] + IRR_SHORT["repeat"])
@@ -669,15 +677,20 @@ def still_water(dp: float, threads: int, control: str = "absorbing", absorber: s
     return out
 
 
-def _gauge_tag(gauge_offset: float) -> str:
+def _gauge_tag(gauge_offset: float, gauge_count: int = 1) -> str:
     """Names of the whole-repeat-period and still-water runs and records: those with the
-    case's gauge (IRR_GAUGE dp in front of the paddle) keep their first names."""
+    case's gauge (IRR_GAUGE dp in front of the paddle) keep their first names; a strip of
+    gauges is named by its count and span."""
+    if gauge_count > 1:
+        return f"gauges{gauge_count}_{gauge_offset:g}to{gauge_offset + IRR_GAUGE_SPACING * (gauge_count - 1):g}dp_"
     return "" if abs(gauge_offset - IRR_GAUGE) < 1e-12 else f"gauge{gauge_offset:g}dp_"
 
 
 def _gauge_label(r: dict) -> str:
     """The report's note of a record whose absorbing paddle's gauge is not the case's."""
-    g = r.get("gauge_offset", IRR_GAUGE)
+    g, n = r.get("gauge_offset", IRR_GAUGE), r.get("gauge_count", 1)
+    if n > 1:
+        return f", mean of {n} gauges {g:g}-{g + IRR_GAUGE_SPACING * (n - 1):g} dp"
     return "" if abs(g - IRR_GAUGE) < 1e-12 else f", gauge {g:g} dp"
 
 
@@ -715,15 +728,15 @@ def _short_generation(run_dir: Path, wave) -> dict:
 
 
 def _irr_short_name(dp: float, absorber: str, kernel: str, hs: float = IRR_HS, calibrated: bool = False,
-                    gauge_offset: float = IRR_GAUGE) -> str:
-    return (f"irregular_wall_{_kernel_tag(kernel)}{_hs_tag(hs)}{_gauge_tag(gauge_offset)}"
+                    gauge_offset: float = IRR_GAUGE, gauge_count: int = 1) -> str:
+    return (f"irregular_wall_{_kernel_tag(kernel)}{_hs_tag(hs)}{_gauge_tag(gauge_offset, gauge_count)}"
             f"absorbing{IRR_ABSORBERS[absorber][0]}"
             f"{'_calibrated' if calibrated else ''}_repeats_array_dp{dp:g}")
 
 
 def _irr_short_key(r: dict) -> str:
     return (f"irregular_repeats_{_kernel_tag(r['kernel'])}{_hs_tag(r.get('hs', IRR_HS))}"
-            f"{_gauge_tag(r.get('gauge_offset', IRR_GAUGE))}"
+            f"{_gauge_tag(r.get('gauge_offset', IRR_GAUGE), r.get('gauge_count', 1))}"
             f"{'calibrated_' if r.get('calibrated') else ''}{IRR_ABSORBERS[r['absorber']][1]}dp{r['dp']:g}")
 
 
@@ -1186,6 +1199,9 @@ def main() -> int:
                          "irregular_absorption: the run with the calibration from the uncalibrated one")
     ap.add_argument("--irr-gauge-offset", type=float, default=IRR_GAUGE,
                     help="irregular_absorption, still_water: the absorbing paddle's gauge, dp in front of it")
+    ap.add_argument("--irr-gauge-count", type=int, default=1,
+                    help="irregular_absorption, still_water: a strip of this many absorption gauges, "
+                         f"{IRR_GAUGE_SPACING:g} dp apart from --irr-gauge-offset on, their mean used")
     ap.add_argument("--irr-gains-from", default=None,
                     help="irregular_absorption with --irr-calibrated: the gains of this results.json record")
     ap.add_argument("--still-control", choices=("absorbing", "none"), default="absorbing",
@@ -1208,6 +1224,10 @@ def main() -> int:
         raise SystemExit("--irr-gains-from: only with --only irregular_absorption --irr-calibrated")
     if args.irr_gauge_offset != IRR_GAUGE and args.only not in ("irregular_absorption", "still_water"):
         raise SystemExit("--irr-gauge-offset: only with --only irregular_absorption or still_water")
+    if args.irr_gauge_count != 1 and args.only not in ("irregular_absorption", "still_water"):
+        raise SystemExit("--irr-gauge-count: only with --only irregular_absorption or still_water")
+    if not 1 <= args.irr_gauge_count <= 64:
+        raise SystemExit(f"--irr-gauge-count: {args.irr_gauge_count} is not between 1 and 64")
     if not 0.0 < args.irr_hs < 0.5 * D:
         raise SystemExit(f"--irr-hs: {args.irr_hs:g} m is not between 0 and half the depth ({0.5 * D:g} m)")
     RUNS.mkdir(parents=True, exist_ok=True)
@@ -1247,13 +1267,13 @@ def main() -> int:
         print("irregular absorption over whole repeat periods:")
         short = irregular_short(args.irr_dp, args.threads, "delay" if args.irr_absorber_delay else args.irr_absorber,
                                 args.irr_kernel, args.irr_hs, args.irr_calibrated, args.irr_gauge_offset,
-                                args.irr_gains_from)
+                                args.irr_gains_from, args.irr_gauge_count)
     still = None
     if args.only == "still_water":      # one run: only on request
         print("the wall flume in still water:")
         still = still_water(args.irr_dp, args.threads, args.still_control,
                             "delay" if args.irr_absorber_delay else args.irr_absorber, args.irr_kernel,
-                            args.irr_gauge_offset)
+                            args.irr_gauge_offset, args.irr_gauge_count)
     dens = None
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
