@@ -634,6 +634,10 @@ def validate_case(case: Case) -> None:
         if depth_at_paddle <= 0:
             raise InputError("the paddle stands in no water", src, key="paddle.x")
         pa.strokes = [_numbers(s, 4, f"paddle.strokes[{i}]", src) for i, s in enumerate(pa.strokes)]
+        far = pa.x + (pa.gauge_offset + pa.gauge_spacing * (pa.gauge_count - 1)) * dp   # the last absorption gauge
+        if far >= x_right:
+            raise InputError(f"the paddle's absorption gauges reach x = {far:g} m, past the tank's end ({x_right:g})",
+                             src, key="paddle.gauge_count" if pa.gauge_count > 1 else "paddle.gauge_offset")
         _check_absorber(pa, src)
         if pa.type == "piston" and not pa.strokes and case.wave.type == "regular":
             from . import waves

@@ -100,6 +100,17 @@ def test_dispersive_absorber_options_refused(tmp_path, paddle, key, text):
     _check_refused(tmp_path, p, key, text)
 
 
+@pytest.mark.parametrize("paddle, key, text", [
+    ("gauge_count = 0", "paddle.gauge_count", ">= 1"),
+    ("gauge_count = 2.5", "paddle.gauge_count", "integer"),
+    ("gauge_count = 40\ngauge_spacing = 200.0", "paddle.gauge_count", "past the tank's end"),
+    ("gauge_offset = 100000.0", "paddle.gauge_offset", "past the tank's end")])
+def test_absorption_gauge_strip_refused(tmp_path, paddle, key, text):
+    src = re.sub(r"(?m)^gauge_offset = .*$", "", (CASES / "breakwater.toml").read_text())
+    p = _write(tmp_path, "strip.toml", src.replace('type = "piston"', f'type = "piston"\n{paddle}'))
+    _check_refused(tmp_path, p, key, text)
+
+
 @pytest.mark.parametrize("height, period, warned", [(0.10, 1.3, True), (0.062, 1.6, False)])
 def test_second_order_warns_for_steep_waves(caplog, height, period, warned):
     # the two cases of docs/validation.md section 3, both at Ursell number 19: H/L = 0.053

@@ -178,7 +178,9 @@ def _dispersive_absorption(ctl, f: float, gauge: float, d: float = 0.266, dt: fl
     om = 2 * math.pi * f
     k = float(waves.wavenumber(1.0 / f, d))
     c = om / k
-    lag = int(round(gauge / c / dt))
+    strip = np.atleast_1d(np.asarray(gauge, dtype=float))     # a strip of gauges: the mean of their readings
+    lags = [int(round(D / c / dt)) for D in strip]
+    nears = [near] if strip.size == 1 else [float(waves.piston_near_field(f, d, D)) if near else 0.0 for D in strip]
     gain = float(waves.biesel_piston(k * d)) / om
     q = 2.0
     n = int(round(t_end / dt))
@@ -192,8 +194,9 @@ def _dispersive_absorption(ctl, f: float, gauge: float, d: float = 0.266, dt: fl
         wb += dt * pb
         b = om / q * pb
         a_out[i + 1] = math.sin(om * t) + gain * (rho.real * b - rho.imag * om * om / q * wb)
-        local = near * (rho.real * ctl.x + rho.imag * ctl.u / om)
-        ctl.observe(t, math.sin(om * (t + gauge / c)) + (a_out[i + 1 - lag] if i + 1 >= lag else 0.0) + local)
+        seen = [math.sin(om * (t + D / c)) + (a_out[i + 1 - lag] if i + 1 >= lag else 0.0)
+                + e * (rho.real * ctl.x + rho.imag * ctl.u / om) for D, lag, e in zip(strip, lags, nears)]
+        ctl.observe(t, float(np.mean(seen)))
     periods = int(0.5 * t_end * f)
     i0 = n - int(round(periods / f / dt))
     tt = dt * np.arange(i0, n + 1)
@@ -252,6 +255,46 @@ def test_dispersive_absorber_fitted_to_a_measured_paddle():
                                                          shelf_pole=fit.pole))):
             got = _dispersive_absorption(ctl, f, gauge, d, rho=rho, near=near)
             assert got == pytest.approx(expect[name], abs=0.004), (name, f, got, expect[name])
+
+
+def test_absorber_with_a_strip_of_gauges():
+    """`paddle.gauge_count`: the absorber reads the mean of a strip of gauges (here 4 at
+    0.05-0.20 m) and waits the strip's mean distance over sqrt(g d).  The linear loop in the
+    time domain, with each gauge's near field, reflects what absorber_reflection gives with the
+    strip's means; that differs from one gauge at the strip's mean distance by more than the
+    loop's error."""
+    d, f, c0 = 0.266, 1.06, math.sqrt(9.81 * 0.266)      # the band's top, where the strip's spread counts
+    strip = [0.05, 0.10, 0.15, 0.20]
+    delay = float(np.mean(strip)) / c0
+    h = np.exp(-2j * math.pi * f * delay)
+    expect = float(pad.absorber_reflection(h, f, d, strip, 9.81, 1.0, True))
+    one = float(pad.absorber_reflection(h, f, d, float(np.mean(strip)), 9.81, 1.0, True))
+    assert 0.05 < expect < 0.2 and abs(expect - one) > 0.01
+    ctl = pad.AbsorbingPiston(x_rest=0.0, gauge_offset=strip[0], wave=_Still(), depth=d, delay=delay,
+                              gauge_count=4, gauge_spacing=0.05)
+    assert ctl.gauge_offsets() == pytest.approx(strip)
+    assert _dispersive_absorption(ctl, f, strip, d, near=1.0) == pytest.approx(expect, abs=0.004)
+
+
+def test_strip_target_and_probe_are_means():
+    """The strip's target is the mean of the target wave at its gauges (moving with the
+    paddle), and the probe hands the controller the mean of the surface there."""
+    from pysph_driver.probes import Probes
+    w = waves.RegularWave(0.05, 1.3, 0.266)
+    c = pad.PlainPiston(x_rest=0.5, gauge_offset=0.05, wave=w, gauge_count=3, gauge_spacing=0.1)
+    c.x = 0.02
+    c.observe(0.7, 0.0)
+    want = np.mean([w.elevation(0.02 + D, 0.7) for D in (0.05, 0.15, 0.25)])
+    assert c.record()["eta_target"] == pytest.approx(want, rel=1e-12)
+    assert abs(want - float(w.elevation(0.07, 0.7))) > 1e-3        # not the first gauge's
+    assert c.gauge_positions() == pytest.approx([0.57, 0.67, 0.77])
+
+    class _Surface:
+        def free_surface(self, xs):
+            return 0.3 + 0.1 * np.asarray(xs)
+    pr = object.__new__(Probes)
+    pr.paddle, pr.engine, pr.paddle_zero = c, _Surface(), 0.3
+    assert pr.paddle_eta() == pytest.approx(0.1 * 0.67)
 
 
 def test_dispersive_absorber_filter_on_uneven_steps():

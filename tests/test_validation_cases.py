@@ -126,3 +126,20 @@ def test_wall_flume_windows(validate):
     # finite-depth group velocity at fp: between the deep- and shallow-water limits
     assert 9.81 * validate.IRR_TP / (4 * math.pi) < cg < math.sqrt(9.81 * validate.D)
     assert validate.IRR_FIRST_ORDER[0] == 0.5 and validate.IRR_FIRST_ORDER[1] < 2.0
+
+
+def test_gauge_strip_case_and_names(validate):
+    """A strip of absorption gauges (stop 29) reaches the case, and its runs and records
+    are named by the strip's count and span, apart from the one-gauge ones."""
+    from pysph_driver.case import case_from_text, validate_case
+    strip = case_from_text(validate._irregular_case(0.01, "absorbing", absorber="delay", array=True, kernel="cubic",
+                                                    short=True, hs=0.03, gauge_count=4), "strip")
+    validate_case(strip)
+    pa = strip.paddle
+    assert (pa.gauge_count, pa.gauge_offset, pa.gauge_spacing) == (4, pytest.approx(5.0), pytest.approx(5.0))
+    assert validate._irr_short_name(0.01, "delay", "cubic", 0.03, True, 5.0, 4) \
+        == "irregular_wall_cubic_hs0.03_gauges4_5to20dp_absorbing_delay_calibrated_repeats_array_dp0.01"
+    assert validate._irr_short_key({"dp": 0.01, "absorber": "delay", "kernel": "cubic", "hs": 0.03, "calibrated": True,
+                                    "gauge_offset": 5.0, "gauge_count": 6}) \
+        == "irregular_repeats_cubic_hs0.03_gauges6_5to30dp_calibrated_delay_dp0.01"
+    assert validate._gauge_label({"gauge_offset": 5.0, "gauge_count": 4}) == ", mean of 4 gauges 5-20 dp"
