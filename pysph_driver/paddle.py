@@ -82,8 +82,10 @@ class _PistonBase:
 
     def gauge_offsets(self) -> np.ndarray:
         """Distances of the absorption gauges in front of the paddle: one, or a strip whose
-        mean elevation is what the controller is told (the SPH surface next to the paddle
-        moves by itself in the wave band; the mean over a strip averages that motion out)."""
+        mean elevation is what the controller is told (meant to average out a motion of the
+        SPH surface next to the paddle that differs from column to column; in the validation
+        flume it did not lower the wave the absorbing paddle sends out by itself:
+        docs/validation/notes.md, stop 29)."""
         return self.gauge_offset + self.gauge_spacing * np.arange(self.gauge_count)
 
     def gauge_positions(self) -> np.ndarray:

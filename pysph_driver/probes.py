@@ -109,15 +109,14 @@ class Probes:
         return float(np.mean(self.engine.free_surface(xs))) - self.paddle_zero
 
     def _paddle_gauges(self) -> np.ndarray | None:
-        """x of the paddle's absorption gauge(s) now: a controller may give a strip
-        (gauge_positions()), else its one gauge_position(); None without a gauge."""
-        if self.paddle is None:
+        """x of the paddle's absorption gauge(s) now: None without a gauge (gauge_position()
+        None, as a flap's), else the strip of gauge_positions() if the controller has one,
+        else its one gauge_position()."""
+        xg = None if self.paddle is None else self.paddle.gauge_position()
+        if xg is None:
             return None
         strip = getattr(self.paddle, "gauge_positions", None)
-        if strip is not None:
-            return np.asarray(strip(), dtype=float)
-        xg = self.paddle.gauge_position()
-        return None if xg is None else np.array([xg], dtype=float)
+        return np.array([xg], dtype=float) if strip is None else np.asarray(strip(), dtype=float)
 
     def after_step(self, dt: float) -> None:
         """Integrate the overtopping discharge over the step just taken."""

@@ -69,26 +69,28 @@ def make_controllers(case: Case, particles, motion=None) -> dict:
         depth = case.water.still_water_depth - bed_height(case.flume.bed, pa.x)
         if pa.type == "prescribed":
             t, x, u = motion
-            out["paddle"] = pad.PrescribedMotion(x_rest=float(x[0]), gauge_offset=offset,
+            out["paddle"] = pad.PrescribedMotion(x_rest=float(x[0]), gauge_offset=offset, **strip,
                                                  time=t, x_abs=x, u_abs=u)
         elif pa.type == "flap":
             out["paddle"] = pad.Flap(x_rest=pa.x, gauge_offset=offset, strokes=pa.strokes,
                                      arm=depth + pa.flap_hinge_depth)
         elif pa.strokes:
-            out["paddle"] = pad.MultiFrequencyPiston(x_rest=pa.x, gauge_offset=offset, strokes=pa.strokes)
+            out["paddle"] = pad.MultiFrequencyPiston(x_rest=pa.x, gauge_offset=offset, strokes=pa.strokes, **strip)
         else:
             wave = pad.target_wave(case)
             if case.wave.stop_time is not None:
                 wave = pad.StoppedWave(wave, case.wave.stop_time, case.wave.ramp or case.wave.period)
             if pa.control == "absorbing":
                 shelf = _dispersive_absorber(case, depth, offsets)
+                d_abs = pa.absorption_depth or depth
                 out["paddle"] = pad.AbsorbingPiston(
                     x_rest=pa.x, gauge_offset=offset, wave=wave, **strip,
-                    depth=pa.absorption_depth or depth, g=case.physics.g,
+                    depth=d_abs, g=case.physics.g,
                     drift_correction=pa.drift_correction,
                     drift_time_constant=pa.drift_time_constant,
                     highpass_time_constant=pa.absorber_highpass,
-                    **(shelf or {"delay": float(np.mean(offsets)) / math.sqrt(case.physics.g * (pa.absorption_depth or depth))
+                    # the gauge delay: the strip's mean distance at the long-wave speed
+                    **(shelf or {"delay": float(np.mean(offsets)) / math.sqrt(case.physics.g * d_abs)
                                  if pa.absorber_delay else 0.0}))
             else:
                 out["paddle"] = pad.PlainPiston(x_rest=pa.x, gauge_offset=offset, wave=wave, **strip)

@@ -295,6 +295,8 @@ def test_strip_target_and_probe_are_means():
     pr = object.__new__(Probes)
     pr.paddle, pr.engine, pr.paddle_zero = c, _Surface(), 0.3
     assert pr.paddle_eta() == pytest.approx(0.1 * 0.67)
+    pr.paddle = pad.Flap(x_rest=0.0, gauge_offset=0.05, gauge_count=3, gauge_spacing=0.1)
+    assert pr._paddle_gauges() is None and math.isnan(pr.paddle_eta())     # a flap has no gauge
 
 
 def test_dispersive_absorber_filter_on_uneven_steps():
