@@ -217,6 +217,11 @@ class Paddle:
     strokes: list = spec(factory=list, unit="m",
                          doc="several frequencies (SPHysics decks): [[amplitude, period, phase, start_time], ...]")
 
+    def gauge_distances(self, dp: float) -> list[float]:
+        """Distances (m) of the absorption gauges in front of the paddle: gauge_offset, then
+        the strip's others gauge_spacing apart."""
+        return [(self.gauge_offset + self.gauge_spacing * j) * dp for j in range(self.gauge_count)]
+
 
 @dataclass
 class Probes:
@@ -634,7 +639,7 @@ def validate_case(case: Case) -> None:
         if depth_at_paddle <= 0:
             raise InputError("the paddle stands in no water", src, key="paddle.x")
         pa.strokes = [_numbers(s, 4, f"paddle.strokes[{i}]", src) for i, s in enumerate(pa.strokes)]
-        far = pa.x + (pa.gauge_offset + pa.gauge_spacing * (pa.gauge_count - 1)) * dp   # the last absorption gauge
+        far = pa.x + pa.gauge_distances(dp)[-1]          # the last absorption gauge
         if far >= x_right:
             raise InputError(f"the paddle's absorption gauges reach x = {far:g} m, past the tank's end ({x_right:g})",
                              src, key="paddle.gauge_count" if pa.gauge_count > 1 else "paddle.gauge_offset")

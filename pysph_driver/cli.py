@@ -391,8 +391,8 @@ def _cmd_paddle_response(args) -> int:
         p = rf.series("paddle")
     pa, dt = case.paddle, case.time.probe_interval
     depth = case.water.still_water_depth - bed_height(case.flume.bed, pa.x)
-    offset = pa.gauge_offset * case.particles.dp
-    offsets = offset + pa.gauge_spacing * case.particles.dp * np.arange(pa.gauge_count)   # a strip: its mean
+    offsets = np.asarray(pa.gauge_distances(case.particles.dp))   # a strip: its mean
+    offset = float(offsets[0])
     f0 = 1.0 / (case.wave.tp if case.wave.type == "irregular" else case.wave.period)
     band = args.band or (0.5 * f0, 1.5 * f0)
     t, eta = np.asarray(p["time"]), np.asarray(p["eta_measured"])

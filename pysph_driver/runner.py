@@ -63,9 +63,9 @@ def make_controllers(case: Case, particles, motion=None) -> dict:
     pa = case.paddle
     dp = case.particles.dp
     if pa.type != "none":
-        offset = pa.gauge_offset * dp
+        offsets = np.asarray(pa.gauge_distances(dp))              # the absorption gauges
+        offset = float(offsets[0])
         strip = {"gauge_count": pa.gauge_count, "gauge_spacing": pa.gauge_spacing * dp}
-        offsets = offset + strip["gauge_spacing"] * np.arange(pa.gauge_count)   # the absorption gauges
         depth = case.water.still_water_depth - bed_height(case.flume.bed, pa.x)
         if pa.type == "prescribed":
             t, x, u = motion

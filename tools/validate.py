@@ -573,8 +573,9 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
     IRR_HS unless asked; the linear flume's figures do not depend on it).  calibrated: the wave
     maker calibrated (`pysph-driver calibrate`'s gains) from the uncalibrated run of the same
     design over its generation window (_short_generation).  gauge_offset: the absorbing paddle's
-    gauge, dp in front of it (gauge_count: a strip of them).  gains_from: with calibrated, the gains of that results.json
-    record instead (a wave maker calibrated once, with the case's gauge, then kept)."""
+    gauge, dp in front of it (gauge_count: a strip of them).  gains_from: with calibrated, the
+    gains of that results.json record instead (a wave maker calibrated once, with the case's
+    gauge, then kept)."""
     from pysph_driver.paddle import StoppedWave
     sys.path.insert(0, str(REPO / "tools"))
     import irregular_synthetic as syn
@@ -682,7 +683,7 @@ def _gauge_tag(gauge_offset: float, gauge_count: int = 1) -> str:
     case's gauge (IRR_GAUGE dp in front of the paddle) keep their first names; a strip of
     gauges is named by its count and span."""
     if gauge_count > 1:
-        return f"gauges{gauge_count}_{gauge_offset:g}to{gauge_offset + IRR_GAUGE_SPACING * (gauge_count - 1):g}dp_"
+        return f"gauges{gauge_count}_{gauge_offset:g}to{_strip_end(gauge_offset, gauge_count):g}dp_"
     return "" if abs(gauge_offset - IRR_GAUGE) < 1e-12 else f"gauge{gauge_offset:g}dp_"
 
 
@@ -690,8 +691,13 @@ def _gauge_label(r: dict) -> str:
     """The report's note of a record whose absorbing paddle's gauge is not the case's."""
     g, n = r.get("gauge_offset", IRR_GAUGE), r.get("gauge_count", 1)
     if n > 1:
-        return f", mean of {n} gauges {g:g}-{g + IRR_GAUGE_SPACING * (n - 1):g} dp"
+        return f", mean of {n} gauges {g:g}-{_strip_end(g, n):g} dp"
     return "" if abs(g - IRR_GAUGE) < 1e-12 else f", gauge {g:g} dp"
+
+
+def _strip_end(gauge_offset: float, gauge_count: int) -> float:
+    """The last gauge of a strip of absorption gauges, dp in front of the paddle."""
+    return gauge_offset + IRR_GAUGE_SPACING * (gauge_count - 1)
 
 
 def _hs_tag(hs: float) -> str:
