@@ -143,3 +143,22 @@ def test_gauge_strip_case_and_names(validate):
                                     "gauge_offset": 5.0, "gauge_count": 6}) \
         == "irregular_repeats_cubic_hs0.03_gauges6_5to30dp_calibrated_delay_dp0.01"
     assert validate._gauge_label({"gauge_offset": 5.0, "gauge_count": 4}) == ", mean of 4 gauges 5-20 dp"
+
+
+def test_measured_absorber_case(validate):
+    """The absorber fitted to the measured paddle (stop 30) carries the measured response into
+    the case, and its fit beats the long-wave gain with the delay in linear theory over the band."""
+    import numpy as np
+    from pysph_driver import paddle
+    from pysph_driver.case import case_from_text, validate_case
+    case = case_from_text(validate._irregular_case(0.0085, "absorbing", absorber="measured", array=True,
+                                                   kernel="cubic", short=True, gauge_count=4), "measured")
+    validate_case(case)
+    pa = case.paddle
+    assert pa.absorber_gain == "dispersive" and not pa.absorber_delay
+    assert pa.absorber_response == validate.IRR_RESPONSE
+    d = pa.gauge_distances(0.0085)
+    fit = paddle.fit_dispersive_absorber(validate.D, d, (0.5 / 1.3, 1.5 / 1.3), paddle_response=pa.absorber_response)
+    assert fit.kr_max < 0.65 * fit.kr_long_wave          # 7.4 % against 12.1 %
+    assert validate._irr_short_name(0.0085, "measured", "cubic", 0.08, True, 5.0, 4) \
+        == "irregular_wall_cubic_gauges4_5to20dp_absorbing_measured_calibrated_repeats_array_dp0.0085"

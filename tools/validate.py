@@ -285,9 +285,19 @@ IRR_FIRST_ORDER = (0.5, 1.5)
 # wave: tools/irregular_floor.py); the gauges do not change the run.
 IRR_ARRAY = tuple(sorted({round(0.6 + 0.025 * i, 3) for i in range(19)} | {0.79}))
 # The absorbing paddle's variants: run-name tag, record-key tag, case setting, label.
+# The SPH paddle's wave at its absorption gauges against linear theory, measured on run E of stop
+# 29 (dp = 0.01 m, cubic kernel, Hs = 0.08 m, 4 gauges at 5-20 dp) before any reflection was back:
+# `pysph-driver paddle-response docs/validation/runs/irregular_wall_cubic_gauges4_5to20dp_absorbing_
+# delay_calibrated_repeats_array_dp0.01 --band 0.38 1.16 --bands 5` ([f Hz, gain, phase deg]).
+IRR_RESPONSE = [[0.458, 0.9085, -0.46], [0.614, 0.9331, -4.96], [0.77, 0.9417, -3.52], [0.926, 0.9248, -2.32],
+                [1.082, 0.936, -1.31]]
 IRR_ABSORBERS = {"long_wave": ("", "", "", ""),
                  "delay": ("_delay", "delay_", "absorber_delay = true", "gauge delay"),
-                 "dispersive": ("_dispersive", "dispersive_", 'absorber_gain = "dispersive"', "dispersive gain")}
+                 "dispersive": ("_dispersive", "dispersive_", 'absorber_gain = "dispersive"', "dispersive gain"),
+                 # the dispersive filter fitted to the loop of the measured paddle (stop 30)
+                 "measured": ("_measured", "measured_",
+                              f'absorber_gain = "dispersive"\nabsorber_response = {IRR_RESPONSE}',
+                              "dispersive gain fitted to the measured paddle")}
 
 
 def _absorber(r: dict) -> str:
@@ -1192,7 +1202,8 @@ def main() -> int:
                     help="irregular: the walls of the wall flume (bed, paddle, end wall)")
     ap.add_argument("--irr-absorber", choices=tuple(IRR_ABSORBERS), default="long_wave",
                     help="irregular: the absorbing paddle's variant: delay (it reads its gauge D/sqrt(g d) earlier, "
-                         "paddle.absorber_delay) or dispersive (paddle.absorber_gain)")
+                         "paddle.absorber_delay), dispersive (paddle.absorber_gain) or measured (the "
+                         "dispersive gain fitted to the paddle response IRR_RESPONSE)")
     ap.add_argument("--irr-absorber-delay", action="store_true", help="the same as --irr-absorber delay")
     ap.add_argument("--irr-kernel", choices=IRR_KERNELS, default="quadratic",
                     help="kernel of the wall flume: the paper's quadratic, or the cubic spline (docs/methods.md section 2)")
