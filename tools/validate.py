@@ -558,7 +558,7 @@ def pooled_absorption(t, x, eta, starts=IRR_SHORT["starts"], length=IRR_SHORT["r
     from pysph_driver.analysis import mansard_funke
     n = int(round(length / dt))
     band = (IRR_FIRST_ORDER[0] / IRR_TP, IRR_FIRST_ORDER[1] / IRR_TP)
-    leaving, arriving, noise = [], [], []
+    leaving, arriving, noise, bins = [], [], [], []
     for t0 in starts:
         tu = t0 + dt * np.arange(n)
         if tu[-1] > t[-1] + 1e-9:
@@ -567,11 +567,18 @@ def pooled_absorption(t, x, eta, starts=IRR_SHORT["starts"], length=IRR_SHORT["r
         leaving.append(sep.Hm0_incident)
         arriving.append(sep.Hm0_reflected)
         noise.append(sep.Hm0_noise)
+        bins.append((sep.freq, np.abs(sep.Z_I) ** 2, np.abs(sep.Z_R) ** 2))
     lv, ar = float(np.sqrt(np.mean(np.square(leaving)))), float(np.sqrt(np.mean(np.square(arriving))))
-    return {"Hm0_from_paddle": lv, "Hm0_towards_paddle": ar, "ratio": lv / ar,
-            "Hm0_noise": float(np.sqrt(np.mean(np.square(noise)))),
-            "ratio_per_window": [a / b for a, b in zip(leaving, arriving)], "starts": list(starts),
-            "length": length}
+    out = {"Hm0_from_paddle": lv, "Hm0_towards_paddle": ar, "ratio": lv / ar,
+           "Hm0_noise": float(np.sqrt(np.mean(np.square(noise)))),
+           "ratio_per_window": [a / b for a, b in zip(leaving, arriving)], "starts": list(starts),
+           "length": length}
+    if all(np.array_equal(b[0], bins[0][0]) for b in bins):
+        # per Fourier bin: the amplitudes of the two waves, pooled over the windows as the Hm0 are
+        out["per_frequency"] = {"f": [float(v) for v in bins[0][0]],
+                                "leaving": [float(v) for v in np.sqrt(np.mean([b[1] for b in bins], axis=0))],
+                                "arriving": [float(v) for v in np.sqrt(np.mean([b[2] for b in bins], axis=0))]}
+    return out
 
 
 def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: str = "cubic",
@@ -1151,6 +1158,23 @@ def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: 
                                        for k in ("Hm0_error", "Tp_error")) if "generation" in c else "not measured")
                          + " |")
         lines.append("")
+        per = [c for c in short_runs if "per_frequency" in c]
+        if per:
+            fs = per[0]["per_frequency"]["f"]
+            lines += ["Per Fourier bin of the band (the same runs): the amplitudes (mm) of the leaving and the "
+                      "arriving wave, pooled over the windows as the Hm0 are, and their ratio.", "",
+                      "| kernel, absorber, dp (m) | target Hs (m) | "
+                      + " | ".join(f"{f:.3f} Hz" for f in fs) + " |",
+                      "|---|---|" + "---|" * len(fs)]
+            for c in per:
+                pf = c["per_frequency"]
+                if len(pf["f"]) != len(fs) or not np.allclose(pf["f"], fs):
+                    continue
+                lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g}"
+                             f"{', calibrated' if c.get('calibrated') else ''}{_gauge_label(c)} | {c['hs']:g} | "
+                             + " | ".join(f"{1e3 * a:.2f} / {1e3 * b:.2f} ({100 * a / b:.0f} %)"
+                                          for a, b in zip(pf["leaving"], pf["arriving"])) + " |")
+            lines.append("")
     if still_runs:
         lines += ["### The same wall flume in still water", "",
                   f"The design above with a sea of Hs = {1e3 * STILL_HS:g} mm (`python tools/validate.py --only "
