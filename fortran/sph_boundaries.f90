@@ -11,42 +11,59 @@ module sph_boundaries
   use sph_state, only: ps, cfg, MOVING_BOUNDARY
   implicit none
   private
-  public :: repulsive_acceleration, wall_viscosity_acceleration, move_groups
+  public :: repulsive_setup, repulsive_acceleration, wall_viscosity_acceleration, move_groups
+
+  ! the repulsive force's constants from cfg (repulsive_setup, before each rate evaluation):
+  ! 1/(2h), 1/h, g h_swl/c0^2, 1/beta, 1/h_swl, 40/c0, 1/(2 g h_swl)
+  real(dp) :: inv_2h = 0.0_dp, inv_h = 0.0_dp, a0_coef = 0.0_dp, inv_beta = 0.0_dp
+  real(dp) :: inv_hswl = 0.0_dp, eps_u_coef = 0.0_dp, dyn_coef = 0.0_dp
 
 contains
+
+  !> The constants of repulsive_acceleration, from cfg (the pair loop calls it for every
+  !> wall pair; divisions and a square root fewer per pair).
+  subroutine repulsive_setup()
+    inv_2h = 1.0_dp / (2.0_dp * cfg%h)
+    inv_h = 1.0_dp / cfg%h
+    a0_coef = cfg%g * cfg%h_swl / cfg%c0**2
+    inv_beta = 10.0_dp * sqrt(cfg%g * cfg%h_swl) / cfg%c0
+    inv_hswl = 1.0_dp / cfg%h_swl
+    eps_u_coef = 40.0_dp / cfg%c0
+    dyn_coef = 1.0_dp / (2.0_dp * cfg%g * cfg%h_swl)
+  end subroutine repulsive_setup
 
   !> Acceleration of fluid particle i caused by boundary particle b (Monaghan & Kos 1999;
   !> SPHysics guide eqs. 2.15-2.18):  f = n R(psi) P(xi) (eps_z + eps_u),
   !>   R = A (1 - q)/sqrt(q),  q = psi/(2h),  A = (g h_swl (c_i/c0)^2 - c_i u_n / beta)/h,
   !>   P = (1 + cos(pi |xi| / Delta_b))/2,  which sums to one along a straight wall.
   !> psi and xi are the normal and tangential distances of i from b, u_n the normal
-  !> relative velocity (< 0 when approaching), beta = c0 / (10 sqrt(g h_swl)).
+  !> relative velocity (< 0 when approaching), beta = c0 / (10 sqrt(g h_swl)).  Needs
+  !> repulsive_setup after any change of cfg.
   pure subroutine repulsive_acceleration(rx, rz, ui, wi, ci, zi, ub, wb, nxb, nzb, zb, spacing, &
                                          fx, fz)
     real(dp), intent(in) :: rx, rz          ! x_i - x_b
     real(dp), intent(in) :: ui, wi, ci, zi  ! fluid particle velocity, sound speed, elevation
     real(dp), intent(in) :: ub, wb, nxb, nzb, zb, spacing
     real(dp), intent(out) :: fx, fz
-    real(dp) :: psi, xi, q, un, a, a0, beta, eps_z, eps_u, dyn, r, p
+    real(dp) :: psi, xi, q, un, a, a0, eps_z, eps_u, dyn, r, p
     fx = 0.0_dp
     fz = 0.0_dp
     psi = rx * nxb + rz * nzb
     if (psi <= 0.0_dp) return
-    q = psi / (2.0_dp * cfg%h)
+    q = psi * inv_2h
     if (q >= 1.0_dp) return
     xi = abs(rx * nzb - rz * nxb)          ! tangent t = (n_z, -n_x)
     if (xi >= spacing) return
     un = (ui - ub) * nxb + (wi - wb) * nzb
-    a0 = cfg%g * cfg%h_swl * (ci / cfg%c0)**2
+    a0 = a0_coef * ci * ci
     if (un > 0.0_dp) then
-      beta = cfg%c0 / (10.0_dp * sqrt(cfg%g * cfg%h_swl))
-      a = (a0 - ci * un / beta) / cfg%h
+      a = (a0 - ci * un * inv_beta) * inv_h
     else
-      a = a0 / cfg%h
+      a = a0 * inv_h
     end if
     ! depth factor: full strength at the bed (z = 0) and fading towards the still water level
-    dyn = (ub * ub + wb * wb) / (2.0_dp * cfg%g * cfg%h_swl)
-    eps_z = abs(1.0_dp - zb / cfg%h_swl)
+    dyn = (ub * ub + wb * wb) * dyn_coef
+    eps_z = abs(1.0_dp - zb * inv_hswl)
     if (eps_z > 0.98_dp) then
       eps_z = 1.0_dp
     else if (zi > cfg%h_swl) then
@@ -58,7 +75,7 @@ contains
     if (un > 0.0_dp) then
       eps_u = 0.0_dp
     else
-      eps_u = min(1.0_dp, 40.0_dp * abs(un) / cfg%c0)
+      eps_u = min(1.0_dp, eps_u_coef * abs(un))
     end if
     r = a * (eps_z + eps_u) * (1.0_dp - q) / sqrt(q)
     p = 0.5_dp * (1.0_dp + cos(pi * xi / spacing))

@@ -5,7 +5,7 @@ module sph_eos
   use sph_kinds, only: dp
   implicit none
   private
-  public :: tait_pressure, tait_density, tait_sound_speed
+  public :: tait_pressure, tait_density, tait_sound_speed, tait_refresh
 
 contains
 
@@ -39,5 +39,34 @@ contains
       c = c0 * (max(rho, 0.0_dp) / rho0)**(0.5_dp * (gamma - 1.0_dp))
     end if
   end function tait_sound_speed
+
+  !> p and c of n particles from their densities: tait_pressure and tait_sound_speed over
+  !> arrays, with the test on gamma taken once, outside the loop, so that the loop
+  !> vectorises (called twice a step; the same operations, so the same values).
+  subroutine tait_refresh(n, rho, rho0, b, c0, gamma, p, c)
+    integer, intent(in) :: n
+    real(dp), intent(in) :: rho(n), rho0, b, c0, gamma
+    real(dp), intent(inout) :: p(n), c(n)
+    real(dp) :: r, r2, rc
+    integer :: i
+    if (gamma == 7.0_dp) then
+      !$omp parallel do simd private(r, r2, rc) schedule(static)
+      do i = 1, n
+        r = rho(i) / rho0
+        r2 = r * r
+        p(i) = b * (r2 * r2 * r2 * r - 1.0_dp)
+        rc = max(rho(i), 0.0_dp) / rho0
+        c(i) = c0 * (rc * rc * rc)
+      end do
+      !$omp end parallel do simd
+    else
+      !$omp parallel do schedule(static)
+      do i = 1, n
+        p(i) = tait_pressure(rho(i), rho0, b, gamma)
+        c(i) = tait_sound_speed(rho(i), rho0, c0, gamma)
+      end do
+      !$omp end parallel do
+    end if
+  end subroutine tait_refresh
 
 end module sph_eos

@@ -12,7 +12,7 @@ module sph_forces
   use sph_kinds, only: dp, sp
   use sph_state
   use sph_kernels, only: kernel_tables
-  use sph_boundaries, only: repulsive_acceleration, wall_viscosity_acceleration
+  use sph_boundaries, only: repulsive_setup, repulsive_acceleration, wall_viscosity_acceleration
   use sph_eos, only: tait_density
   use sph_viscosity, only: sps_update_stress
   use sph_neighbours, only: nl, nl_start, nl_nsph, MAX_LIST
@@ -43,22 +43,27 @@ module sph_forces
   ! rec_sps(1:3, i) = (xx, xz, zz), padded to 4 values.
   integer, parameter :: NREC = 8
   interface
-    !> rec(:, idx(k)) -> (x, z, u, w, rho, p, m, c)(k), k = 1..n (sph_gather.c)
-    subroutine sph_gather_records(n, idx, rec, x, z, u, w, rho, p, m, c) bind(C, name='sph_gather_records')
+    !> rec(:, idx(k)) -> (x, z, u, w, rho, p, m, c)(k) and r2(k), k = 1..n, the squared
+    !> distance from (xi, zi), m(k) = 0 unless 1e-18 <= r2(k) < r2max (sph_gather.c)
+    subroutine sph_gather_partners(n, idx, rec, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c) &
+        bind(C, name='sph_gather_partners')
       import :: c_int, c_double
       integer(c_int), value :: n
       integer(c_int), intent(in) :: idx(*)
       real(c_double), intent(in) :: rec(*)
-      real(c_double), intent(out) :: x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
-    end subroutine sph_gather_records
-    !> rec_sp(:, idx(k)) -> (x, z, u, w, rho, p, m, c)(k) in single precision (sph_gather.c)
-    subroutine sph_gather_records_sp(n, idx, rec, x, z, u, w, rho, p, m, c) bind(C, name='sph_gather_records_sp')
+      real(c_double), value :: xi, zi, r2max
+      real(c_double), intent(out) :: r2(*), x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
+    end subroutine sph_gather_partners
+    !> sph_gather_partners from the single-precision records (sph_gather.c)
+    subroutine sph_gather_partners_sp(n, idx, rec, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c) &
+        bind(C, name='sph_gather_partners_sp')
       import :: c_int, c_float
       integer(c_int), value :: n
       integer(c_int), intent(in) :: idx(*)
       real(c_float), intent(in) :: rec(*)
-      real(c_float), intent(out) :: x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
-    end subroutine sph_gather_records_sp
+      real(c_float), value :: xi, zi, r2max
+      real(c_float), intent(out) :: r2(*), x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
+    end subroutine sph_gather_partners_sp
     !> rec_sps_sp(1:3, idx(k)) -> (a, b, c)(k) in single precision (sph_gather.c)
     subroutine sph_gather_records3_sp(n, idx, rec, a, b, c) bind(C, name='sph_gather_records3_sp')
       import :: c_int, c_float
@@ -141,6 +146,7 @@ contains
     sigma = 0.0_dp
     worst = 0
     call forces_setup(ps%n)
+    if (cfg%boundary == BC_REPULSIVE) call repulsive_setup()
     sps = (cfg%viscosity == VISC_LAMINAR_SPS)
     mixed = (cfg%pair_precision == PRECISION_MIXED)
     !$omp parallel
@@ -233,16 +239,18 @@ contains
     rho = rec_sp(5, i); p = rec_sp(6, i); m = rec_sp(7, i); c = rec_sp(8, i)
   end subroutine own_record_sp
 
-  subroutine gather_partners_dp(n, idx, x, z, u, w, rho, p, m, c)
+  subroutine gather_partners_dp(n, idx, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c)
     integer, intent(in) :: n, idx(*)
-    real(dp), intent(out) :: x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
-    call sph_gather_records(n, idx, rec, x, z, u, w, rho, p, m, c)
+    real(dp), intent(in) :: xi, zi, r2max
+    real(dp), intent(out) :: r2(*), x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
+    call sph_gather_partners(n, idx, rec, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c)
   end subroutine gather_partners_dp
 
-  subroutine gather_partners_sp(n, idx, x, z, u, w, rho, p, m, c)
+  subroutine gather_partners_sp(n, idx, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c)
     integer, intent(in) :: n, idx(*)
-    real(sp), intent(out) :: x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
-    call sph_gather_records_sp(n, idx, rec_sp, x, z, u, w, rho, p, m, c)
+    real(sp), intent(in) :: xi, zi, r2max
+    real(sp), intent(out) :: r2(*), x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
+    call sph_gather_partners_sp(n, idx, rec_sp, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c)
   end subroutine gather_partners_sp
 
   subroutine own_sps_dp(i, xx, xz, zz)

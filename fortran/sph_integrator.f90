@@ -5,7 +5,7 @@
 module sph_integrator
   use sph_kinds, only: dp
   use sph_state
-  use sph_eos, only: tait_pressure, tait_sound_speed
+  use sph_eos, only: tait_refresh
   use sph_forces, only: compute_rates, dt_force, dt_sound
   use sph_boundaries, only: move_groups
   use sph_filter, only: apply_density_filter
@@ -21,16 +21,10 @@ module sph_integrator
 
 contains
 
-  !> Pressure and sound speed from density (all active particles).
+  !> Pressure and sound speed from density (all particles: an inactive particle's density
+  !> is frozen, so its pressure is what it was).
   subroutine refresh_pressure()
-    integer :: i
-    !$omp parallel do schedule(static)
-    do i = 1, ps%n
-      if (ps%kind(i) == INACTIVE) cycle
-      ps%p(i) = tait_pressure(ps%rho(i), cfg%rho_ref, cfg%b, cfg%gamma)
-      ps%cs(i) = tait_sound_speed(ps%rho(i), cfg%rho_ref, cfg%c0, cfg%gamma)
-    end do
-    !$omp end parallel do
+    call tait_refresh(ps%n, ps%rho, cfg%rho_ref, cfg%b, cfg%c0, cfg%gamma, ps%p, ps%cs)
   end subroutine refresh_pressure
 
   !> Re-sort if needed, then evaluate the rates.
@@ -64,8 +58,7 @@ contains
       ! stage 1: rates at t^n
       call rates_now(status, message); if (status /= 0) return
       dtf1 = dt_force; dts1 = dt_sound
-      call save_start()
-      call half_update(0.5_dp * dt, wall_density)
+      call half_update(0.5_dp * dt, wall_density, save_start=.true.)
       if (ng > 0) call move_groups(ng, kin_mid, 0.5_dp * dt)
       call refresh_pressure()
       ! stage 2: rates at t^(n+1/2)
@@ -107,24 +100,24 @@ contains
     call check_state(status, message)
   end subroutine take_step
 
-  subroutine save_start()
-    integer :: i
-    !$omp parallel do schedule(static)
-    do i = 1, ps%n
-      ps%x0(i) = ps%x(i); ps%z0(i) = ps%z(i)
-      ps%u0(i) = ps%u(i); ps%w0(i) = ps%w(i)
-      ps%rho0(i) = ps%rho(i)
-    end do
-    !$omp end parallel do
-  end subroutine save_start
-
-  !> phi = phi^n + tau * dphi/dt for fluid (and wall density on wall-density steps).
-  subroutine half_update(tau, wall_density)
+  !> phi = phi^n + tau * dphi/dt for fluid (and wall density on wall-density steps); with
+  !> save_start, phi^n = phi is first kept in x0, z0, u0, w0, rho0 (all particles), in the
+  !> same pass.
+  subroutine half_update(tau, wall_density, save_start)
     real(dp), intent(in) :: tau
     logical, intent(in) :: wall_density
+    logical, intent(in), optional :: save_start
     integer :: i
+    logical :: save
+    save = .false.
+    if (present(save_start)) save = save_start
     !$omp parallel do schedule(static)
     do i = 1, ps%n
+      if (save) then
+        ps%x0(i) = ps%x(i); ps%z0(i) = ps%z(i)
+        ps%u0(i) = ps%u(i); ps%w0(i) = ps%w(i)
+        ps%rho0(i) = ps%rho(i)
+      end if
       select case (ps%kind(i))
       case (FLUID)
         ps%x(i) = ps%x0(i) + tau * ps%ux(i)

@@ -1,6 +1,8 @@
 ! Body of kernel_tables (double precision) and kernel_tables_sp (single, for the pair loop
 ! of physics.precision = "mixed"): included by sph_kernels.f90 with the kind wp set, so that
 ! each kernel's formulas are written once.
+! meson does not see Fortran include files (mesonbuild/meson#11549): after editing this
+! file, touch fortran/sph_kernels.f90 (or rebuild from scratch) so that it is recompiled.
     integer, intent(in) :: kernel, n
     real(wp), intent(in) :: h, r2(n)
     real(wp), intent(out) :: f(n), w(n)

@@ -15,6 +15,7 @@
 !> between two boundary particles and pairs with inactive particles are never listed, so
 !> the pair loops need no test on kinds; a change of any kind forces a re-sort.
 module sph_neighbours
+  use, intrinsic :: iso_c_binding, only: c_int, c_double
   use sph_kinds, only: dp
   use sph_state, only: ps, cfg, particle_set, INACTIVE, FLUID, BC_REPULSIVE
   implicit none
@@ -40,6 +41,20 @@ module sph_neighbours
   real(dp), allocatable :: rbuf(:)
   integer, allocatable :: ibuf(:)
   integer :: n_sorts = 0
+
+  interface
+    !> Append the candidates j1..j2 of particle i closer than sqrt(r2max) to its SPH or wall
+    !> partners (branch-free with AVX2; sph_gather.c)
+    subroutine sph_scan_cells(j1, j2, i, xi, zi, r2max, x, z, kind, fluid_kind, fluid_i, repulsive, cap, &
+                              sph, nsph, wall, nwall) bind(C, name='sph_scan_cells')
+      import :: c_int, c_double
+      integer(c_int), value :: j1, j2, i, fluid_kind, fluid_i, repulsive, cap
+      real(c_double), value :: xi, zi, r2max
+      real(c_double), intent(in) :: x(*), z(*)
+      integer(c_int), intent(in) :: kind(*)
+      integer(c_int), intent(inout) :: sph(*), nsph, wall(*), nwall
+    end subroutine sph_scan_cells
+  end interface
 
 contains
 
@@ -232,9 +247,9 @@ contains
     logical, intent(in) :: store
     integer, intent(inout) :: buf(MAX_LIST)
     integer, intent(out) :: ntot, nsph
-    integer :: dz, dx, ix, iz, j1, j2, j, ki, nw, m, k, cap
-    real(dp) :: xi, zi, r2max, d2
-    logical :: fluid_i, repulsive, ok
+    integer :: dz, dx, ix, iz, j1, j2, r1, r2, ki, nw, m, k, cap
+    real(dp) :: xi, zi, r2max
+    logical :: fluid_i, repulsive
     integer :: wbuf(MAX_LIST)
     ntot = 0
     nsph = 0
@@ -248,24 +263,23 @@ contains
     cap = MAX_LIST - 1
     nw = 0
     call grid_cell_xz(i, ix, iz)
+    ! the 3x3 cells, as runs of consecutive particles (the three cells of a row are
+    ! consecutive within a tile), scanned in order
+    r1 = 1; r2 = 0
     do dz = -1, 1
      do dx = -1, 1
       call grid_cell_range(ix + dx, iz + dz, j1, j2)
-      do j = j1, j2
-        d2 = (xi - ps%x(j))**2 + (zi - ps%z(j))**2
-        ! inactive particles sit in the extra cell, outside every row range
-        ok = (d2 < r2max) .and. (j /= i) .and. (fluid_i .or. ps%kind(j) == FLUID)
-        if (.not. ok) cycle
-        if (repulsive .and. .not. (fluid_i .and. ps%kind(j) == FLUID)) then
-          nw = min(nw + 1, cap)
-          wbuf(nw) = j
-        else
-          nsph = min(nsph + 1, cap)
-          buf(nsph) = j
-        end if
-      end do
+      if (j1 > j2) cycle
+      if (j1 /= r2 + 1) then
+        if (r2 >= r1) call sph_scan_cells(r1, r2, i, xi, zi, r2max, ps%x, ps%z, ps%kind, FLUID, &
+                                          merge(1, 0, fluid_i), merge(1, 0, repulsive), cap, buf, nsph, wbuf, nw)
+        r1 = j1
+      end if
+      r2 = j2
      end do
     end do
+    if (r2 >= r1) call sph_scan_cells(r1, r2, i, xi, zi, r2max, ps%x, ps%z, ps%kind, FLUID, &
+                                      merge(1, 0, fluid_i), merge(1, 0, repulsive), cap, buf, nsph, wbuf, nw)
     ! lists longer than MAX_LIST are cut; the pair loop reports such particles (clumping)
     if (nsph + nw > cap) then
       nw = max(min(nw, cap - nsph), 0)

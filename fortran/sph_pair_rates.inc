@@ -3,6 +3,8 @@
 ! Partner data, kernel, pair terms and their sums are of kind wp; the repulsive-wall pairs,
 ! the extrapolated wall's pressure and the statistics stay double.  The generic calls
 ! own_record, gather_partners, gather_sps, own_sps and kernel_tables resolve by kind.
+! meson does not see Fortran include files (mesonbuild/meson#11549): after editing this
+! file, touch fortran/sph_forces.f90 (or rebuild from scratch) so that it is recompiled.
     integer, intent(in) :: i
     real(dp), intent(inout) :: amax2, cmax, sigma
     integer, intent(inout) :: worst
@@ -15,14 +17,14 @@
     real(dp) :: rxw(LB), rzw(LB), r2w(LB), fw(LB), wwall(LB)
     integer :: ns, nw, nl0, ntot, k, j, ki
     real(wp) :: xi, zi, ui, wi, rhoi, pi_, ci, mi, h, eta2, four_h2, irhoi2
-    real(wp) :: rx, rz, r2, dvx, dvz, vr, mj, fk, pfac, mu, pij, lam, c_av, c_lam
+    real(wp) :: rx, rz, dvx, dvz, vr, mj, fk, pfac, mu, pij, lam, c_av, c_lam
     real(wp) :: ax, az, drho, sig, uxs, wxs, dudx, dudz, dwdx, dwdz, volj, rhobar
-    real(wp) :: fxk, fzk, l11, l12, l21, l22, m11, det, pj2, pgrad, c_diff
-    real(wp) :: wtx, wtz, gt, gn, rt, gx, gz
+    real(wp) :: fxk, fzk, m11, det, pj2, c_diff
+    real(wp) :: wtx, wtz, gt, gn, gp, rt
     real(wp) :: txi, txzi, tzi, rsum, dinv, d2, rj2, dall
-    real(wp) :: sw, spw, srw, gax, gaz, wk
+    real(wp) :: sw, spw, srw, gax, gaz, wk, pi_irhoi2
     real(dp) :: rxd, rzd, r2d, fxw, fzw, a2, pw, pten, hd, eta2d
-    logical :: fluid_i, repulsive, sps
+    logical :: fluid_i, repulsive, sps, corrected
 
     ki = ps%kind(i)
     if (ki == INACTIVE) then
@@ -47,8 +49,10 @@
     ns = nl_nsph(i)
     if (ntot >= MAX_LIST - 1) worst = max(worst, i)     ! the list was cut: clumping
 
-    ! ---- gather the SPH partners' records into contiguous buffers (sph_gather.c)
-    call gather_partners(ns, nl(nl0 + 1:nl0 + ns), xs, zs, us, wsv, rhos, ps_, ms, css)
+    ! ---- gather the SPH partners' records into contiguous buffers, with their squared
+    !      distances and zero mass for the partners beyond 2h (or coincident), so that they
+    !      add nothing (sph_gather.c)
+    call gather_partners(ns, nl(nl0 + 1:nl0 + ns), xi, zi, four_h2, r2s, xs, zs, us, wsv, rhos, ps_, ms, css)
     if (sps) call gather_sps(ns, nl(nl0 + 1:nl0 + ns), txs, txzs, tzs)
 
     ! ---- wall partners within 2h (repulsive boundaries)
@@ -63,16 +67,7 @@
       jw(nw) = j; rxw(nw) = rxd; rzw(nw) = rzd; r2w(nw) = r2d
     end do
 
-    ! ---- squared distances, and zero mass for the partners beyond 2h (or coincident), so
-    !      that they add nothing; then the kernel's F and W
-    !$omp simd private(rx, rz, r2)
-    do k = 1, ns
-      rx = xi - xs(k)
-      rz = zi - zs(k)
-      r2 = rx * rx + rz * rz
-      r2s(k) = r2
-      ms(k) = merge(ms(k), 0.0_wp, (r2 < four_h2) .and. (r2 >= 1.0e-18_wp))
-    end do
+    ! ---- the kernel's F and W
     call kernel_tables(cfg%kernel, h, ns, r2s, fs, ws)
     if (ns > MAX_NEIGHBOURS) then
       if (count(ms(1:ns) > 0.0_wp) > MAX_NEIGHBOURS) worst = max(worst, i)
@@ -85,8 +80,10 @@
     ! tangent t of the nearest wall particle (a one-directional kernel gradient correction,
     ! Bonet & Lok 1999): grad W -> grad W + (1/M_tt - 1) (grad W . t) t,
     ! M_tt = sum_j V_j (x_j - x_i).t (grad_i W_ij . t).  The normal direction is left to the
-    ! repulsive force.
-    l11 = 1.0_wp; l12 = 0.0_wp; l21 = 0.0_wp; l22 = 1.0_wp
+    ! repulsive force.  With L = I + (1/M_tt - 1) t t^T the corrected pressure-gradient part
+    ! is the plain one (in the sums below) plus (1/M_tt - 1) (g.t) t, g.t the tangential
+    ! component of g = -sum_j m_j (p_j - p_i)/rho_j^2 grad W_ij, summed here.
+    corrected = .false.
     if (cfg%gradient_correction .and. fluid_i .and. nw > 0) then
       k = minloc(r2w(1:nw), 1)
       wtx = real(ps%nz(jw(k)), wp)
@@ -94,23 +91,22 @@
       m11 = 0.0_wp
       gt = 0.0_wp
       gn = 0.0_wp
-      !$omp simd private(volj, rt) reduction(+: m11, gt, gn)
+      gp = 0.0_wp
+      !$omp simd private(volj, rt, dinv) reduction(+: m11, gt, gn, gp)
       do k = 1, ns
-        volj = ms(k) / rhos(k)
+        dinv = 1.0_wp / rhos(k)
+        volj = ms(k) * dinv
         rt = (xi - xs(k)) * wtx + (zi - zs(k)) * wtz
         m11 = m11 - volj * fs(k) * rt**2
         gt = gt + volj * fs(k) * rt
         gn = gn + volj * fs(k) * ((xi - xs(k)) * wtz - (zi - zs(k)) * wtx)
+        gp = gp - volj * dinv * fs(k) * (ps_(k) - pi_) * rt
       end do
       ! only where the support is cut by the wall, not along it (free surface, corners):
       ! the kernel-gradient sum then points along the wall normal
       if (m11 > 0.3_wp .and. m11 < 1.0_wp .and. abs(gt) < 0.25_wp * abs(gn)) then
         det = 1.0_wp / m11 - 1.0_wp
-        ! L = I + det t t^T
-        l11 = 1.0_wp + det * wtx * wtx
-        l12 = det * wtx * wtz
-        l21 = l12
-        l22 = 1.0_wp + det * wtz * wtz
+        corrected = .true.
       end if
     end if
 
@@ -118,19 +114,21 @@
     !      artificial viscosity XSPH as well; the SPS terms and, for laminar viscosity,
     !      XSPH in loops of their own, which keep the loops' variables in registers).
     ! Momentum: p_i/rho_i^2 + p_j/rho_j^2 = (p_j - p_i)/rho_j^2 + p_i (1/rho_i^2 + 1/rho_j^2):
-    ! the gradient part gets the corrected kernel gradient, the part that keeps particles
-    ! evenly spaced (zero for a full, uniform neighbourhood) the plain one.  One division
-    ! per pair gives 1/rho_j^2, 1/(r^2 + eta^2) and 1/(rho_i + rho_j) (= 1/(2 rhobar)).
+    ! next to a repulsive wall the gradient part gets the corrected kernel gradient (after
+    ! these loops), the part that keeps particles evenly spaced (zero for a full, uniform
+    ! neighbourhood) the plain one.  One division per pair gives 1/rho_j^2, 1/(r^2 + eta^2)
+    ! and 1/(rho_i + rho_j) (= 1/(2 rhobar)).
     ! XSPH: v_hat_i - v_i = eps sum_j m_j (v_j - v_i) W_ij / rhobar.
-    ax = 0.0_wp; az = 0.0_wp; gx = 0.0_wp; gz = 0.0_wp; drho = 0.0_wp; sig = 0.0_wp
+    ax = 0.0_wp; az = 0.0_wp; drho = 0.0_wp; sig = 0.0_wp
     uxs = 0.0_wp; wxs = 0.0_wp
     select case (cfg%viscosity)
     case (VISC_ARTIFICIAL)
       ! Monaghan's artificial viscosity: Pi_ij = -alpha cbar mu_ij / rhobar for approaching
       ! pairs, mu = h v.r/(r^2 + eta^2)
       c_av = real(-cfg%alpha * h, wp)
-      !$omp simd private(rx, rz, mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, mu, pij, rsum, dinv, &
-      !$omp&             d2, rj2, dall, rhobar) reduction(+: ax, az, gx, gz, drho, uxs, wxs) reduction(max: sig)
+      pi_irhoi2 = pi_ * irhoi2
+      !$omp simd private(rx, rz, mj, fk, dvx, dvz, vr, pj2, pfac, mu, pij, rsum, dinv, &
+      !$omp&             d2, rj2, dall, rhobar) reduction(+: ax, az, drho, uxs, wxs) reduction(max: sig)
       do k = 1, ns
         rx = xi - xs(k)
         rz = zi - zs(k)
@@ -148,13 +146,10 @@
         mu = vr * rsum * dinv
         sig = max(sig, merge(mu, 0.0_wp, mj > 0.0_wp))
         pj2 = dall * d2 * rsum                  ! 1/rho_j^2
-        pgrad = (ps_(k) - pi_) * pj2
-        pfac = pi_ * (irhoi2 + pj2)
+        pfac = pi_irhoi2 + ps_(k) * pj2
         ! only approaching pairs (vr < 0) feel it: min(vr, 0) (a merge around a division
         ! would stop the loop from vectorising)
         pij = c_av * (ci + css(k)) * min(vr, 0.0_wp) * dinv
-        gx = gx - mj * fk * pgrad * rx
-        gz = gz - mj * fk * pgrad * rz
         ax = ax - mj * fk * (pfac + pij) * rx
         az = az - mj * fk * (pfac + pij) * rz
         drho = drho + mj * vr * fk
@@ -167,8 +162,9 @@
       ! the SPS stress divergence sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W (the
       ! stored tau being tau/rho) and the velocity gradient for the next stress update.
       c_lam = real(4.0_wp * cfg%nu, wp)
-      !$omp simd private(rx, rz, mj, fk, dvx, dvz, vr, pj2, pgrad, pfac, lam, mu, rsum, dinv, &
-      !$omp&             d2, rj2, dall) reduction(+: ax, az, gx, gz, drho) reduction(max: sig)
+      pi_irhoi2 = pi_ * irhoi2
+      !$omp simd private(rx, rz, mj, fk, dvx, dvz, vr, pj2, pfac, lam, mu, rsum, dinv, &
+      !$omp&             d2, rj2, dall) reduction(+: ax, az, drho) reduction(max: sig)
       do k = 1, ns
         rx = xi - xs(k)
         rz = zi - zs(k)
@@ -185,11 +181,8 @@
         mu = vr * rsum * dinv
         sig = max(sig, merge(mu, 0.0_wp, mj > 0.0_wp))
         pj2 = dall * d2 * rsum
-        pgrad = (ps_(k) - pi_) * pj2
-        pfac = pi_ * (irhoi2 + pj2)
+        pfac = pi_irhoi2 + ps_(k) * pj2
         lam = c_lam * mj * r2s(k) * fk * dinv
-        gx = gx - mj * fk * pgrad * rx
-        gz = gz - mj * fk * pgrad * rz
         ax = ax - mj * fk * pfac * rx + lam * dvx
         az = az - mj * fk * pfac * rz + lam * dvz
         drho = drho + mj * vr * fk
@@ -230,9 +223,12 @@
         end do
       end if
     end select
-    ! the pressure-gradient part, (corrected) L grad W summed: L sum(...) (L is i's own)
-    ax = ax + (l11 * gx + l12 * gz)
-    az = az + (l21 * gx + l22 * gz)
+    ! next to a repulsive wall, the correction of the pressure-gradient part: (L - I) g =
+    ! (1/M_tt - 1) (g.t) t (the sums above hold g with the plain kernel gradient)
+    if (corrected) then
+      ax = ax + det * gp * wtx
+      az = az + det * gp * wtz
+    end if
     if (cfg%eps_xsph > 0.0_wp .and. fluid_i) then
       uxs = real(cfg%eps_xsph * uxs, wp)
       wxs = real(cfg%eps_xsph * wxs, wp)
