@@ -78,10 +78,29 @@ contains
       eps_u = min(1.0_dp, eps_u_coef * abs(un))
     end if
     r = a * (eps_z + eps_u) * (1.0_dp - q) / sqrt(q)
-    p = 0.5_dp * (1.0_dp + cos(pi * xi / spacing))
+    p = cos_quarter(0.5_dp * pi * xi / spacing)**2      ! (1 + cos 2y)/2 = cos^2 y
     fx = nxb * r * p
     fz = nzb * r * p
   end subroutine repulsive_acceleration
+
+  !> cos(y) for 0 <= y <= pi/2, by its Taylor series to y^22 (the truncation is under 1e-19
+  !> there): the repulsive force needs it for every wall pair, and inlined it costs a
+  !> fraction of the library call.
+  pure real(dp) function cos_quarter(y) result(c)
+    real(dp), intent(in) :: y
+    ! (-1)^n / (2n)!, n = 0 .. 11
+    real(dp), parameter :: a(0:11) = [1.0_dp, -1.0_dp / 2.0_dp, 1.0_dp / 24.0_dp, -1.0_dp / 720.0_dp, &
+      1.0_dp / 40320.0_dp, -1.0_dp / 3628800.0_dp, 1.0_dp / 479001600.0_dp, -1.0_dp / 87178291200.0_dp, &
+      1.0_dp / 20922789888000.0_dp, -1.0_dp / 6402373705728000.0_dp, 1.0_dp / 2432902008176640000.0_dp, &
+      -1.0_dp / 1124000727777607680000.0_dp]
+    real(dp) :: z
+    integer :: n
+    z = y * y
+    c = a(11)
+    do n = 10, 0, -1
+      c = c * z + a(n)
+    end do
+  end function cos_quarter
 
   !> Wall viscosity of the repulsive BC (SPHysics): V_i nu_w (r.gradW)/(r^2 + eta^2) (v_i - v_b).
   pure subroutine wall_viscosity_acceleration(vol_i, r2f, r2, eta2, dvx, dvz, fx, fz)

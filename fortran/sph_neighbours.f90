@@ -219,7 +219,8 @@ contains
   subroutine build_lists()
     integer :: i, nsph, total
     integer :: buf(MAX_LIST)
-    !$omp parallel do private(buf, nsph) schedule(dynamic, 256)
+    ! static, as the pair loop (sph_forces.compute_rates): the same thread per particle
+    !$omp parallel do private(buf, nsph) schedule(static)
     do i = 1, ps%n
       call scan_particle(i, .false., buf, nl_count(i), nsph)
     end do
@@ -233,7 +234,7 @@ contains
       deallocate(nl)
       allocate(nl(total + total / 8 + 1024))
     end if
-    !$omp parallel do private(buf) schedule(dynamic, 256)
+    !$omp parallel do private(buf) schedule(static)
     do i = 1, ps%n
       call scan_particle(i, .true., buf, nl_count(i), nl_nsph(i))
     end do

@@ -24,7 +24,7 @@
     real(wp) :: txi, txzi, tzi, rsum, dinv, d2, rj2, dall
     real(wp) :: sw, spw, srw, gax, gaz, wk, pi_irhoi2
     real(dp) :: rxd, rzd, r2d, fxw, fzw, a2, pw, pten, hd, eta2d
-    logical :: fluid_i, repulsive, sps, corrected
+    logical :: fluid_i, repulsive, sps, corrected, wall_visc
 
     ki = ps%kind(i)
     if (ki == INACTIVE) then
@@ -286,7 +286,9 @@
     ! ---- repulsive walls: force on fluid i from wall particles, or (for a wall particle i)
     !      the reaction of the fluid particles it repels
     if (nw > 0) then
-      call kernel_tables(cfg%kernel, hd, nw, r2w, fw, wwall)
+      ! the wall viscosity (off by default: physics.wall_viscosity = 0) needs the kernel
+      wall_visc = (cfg%wall_viscosity > 0.0_dp)
+      if (wall_visc) call kernel_tables(cfg%kernel, hd, nw, r2w, fw, wwall)
       if (fluid_i) then
         do k = 1, nw
           j = jw(k)
@@ -294,10 +296,12 @@
                                       ps%nx(j), ps%nz(j), ps%z(j), ps%spacing(j), fxw, fzw)
           ax = ax + real(fxw, wp)
           az = az + real(fzw, wp)
-          call wall_viscosity_acceleration(ps%mass(i) / ps%rho(i), r2w(k) * fw(k), r2w(k), eta2d, &
-                                           ps%u(i) - ps%u(j), ps%w(i) - ps%w(j), fxw, fzw)
-          ax = ax + real(fxw, wp)
-          az = az + real(fzw, wp)
+          if (wall_visc) then
+            call wall_viscosity_acceleration(ps%mass(i) / ps%rho(i), r2w(k) * fw(k), r2w(k), eta2d, &
+                                             ps%u(i) - ps%u(j), ps%w(i) - ps%w(j), fxw, fzw)
+            ax = ax + real(fxw, wp)
+            az = az + real(fzw, wp)
+          end if
           sig = max(sig, real(((ps%u(i) - ps%u(j)) * rxw(k) + (ps%w(i) - ps%w(j)) * rzw(k)) / (r2w(k) + eta2d), wp))
         end do
       else
@@ -308,10 +312,12 @@
                                       ps%u(i), ps%w(i), ps%nx(i), ps%nz(i), ps%z(i), ps%spacing(i), fxw, fzw)
           ax = ax - real(ps%mass(j) * fxw, wp)
           az = az - real(ps%mass(j) * fzw, wp)
-          call wall_viscosity_acceleration(ps%mass(j) / ps%rho(j), r2w(k) * fw(k), r2w(k), eta2d, &
-                                           ps%u(j) - ps%u(i), ps%w(j) - ps%w(i), fxw, fzw)
-          ax = ax - real(ps%mass(j) * fxw, wp)
-          az = az - real(ps%mass(j) * fzw, wp)
+          if (wall_visc) then
+            call wall_viscosity_acceleration(ps%mass(j) / ps%rho(j), r2w(k) * fw(k), r2w(k), eta2d, &
+                                             ps%u(j) - ps%u(i), ps%w(j) - ps%w(i), fxw, fzw)
+            ax = ax - real(ps%mass(j) * fxw, wp)
+            az = az - real(ps%mass(j) * fzw, wp)
+          end if
         end do
       end if
     end if
