@@ -51,7 +51,8 @@ contains
   real(dp) function surface_at(xg) result(zsurf)
     real(dp), intent(in) :: xg
     real(dp) :: xc(max_column), zc(max_column), vc(max_column), rr(max_column), ww(max_column)
-    integer :: n, ix1, ix2, ix, iz, j1, j2, j, k, m, nsample
+    real(dp) :: vk(max_column)
+    integer :: n, nk, ix1, ix2, ix, iz, j1, j2, j, k, m, nsample
     real(dp) :: two_h, ztop, z, zprev, c, cprev, step, dxj
     two_h = 2.0_dp * cfg%h
     call columns_near(xg, ix1, ix2)
@@ -78,14 +79,19 @@ contains
     zprev = z
     nsample = int((ztop - cfg%zmin + 2.0_dp * two_h) / step) + 2
     do m = 1, nsample
-      ! c(z) from the particles within 2h of (xg, z)
+      ! c(z) from the particles within 2h of (xg, z): those of the column within 2h in z
+      ! (the others have W = 0; leaving them out keeps the sum and spares most kernel values)
+      nk = 0
       do k = 1, n
-        rr(k) = sqrt(xc(k)**2 + (zc(k) - z)**2)
+        if (abs(zc(k) - z) >= two_h) cycle
+        nk = nk + 1
+        rr(nk) = sqrt(xc(k)**2 + (zc(k) - z)**2)
+        vk(nk) = vc(k)
       end do
-      call kernel_values(cfg%kernel, cfg%h, n, rr, ww)
+      call kernel_values(cfg%kernel, cfg%h, nk, rr, ww)
       c = 0.0_dp
-      do k = 1, n
-        c = c + vc(k) * ww(k)
+      do k = 1, nk
+        c = c + vk(k) * ww(k)
       end do
       if (c >= 0.5_dp) then
         if (m == 1) then
