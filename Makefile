@@ -32,7 +32,7 @@ $(STAMP): $(PY) pyproject.toml meson.build meson.options | gfortran
 
 install: gfortran $(STAMP)
 
-# coarse by default (about 4 minutes on 2 cores); make demo DEMO_DP=0.01 for a finer run
+# coarse by default (about 75 s on 2 cores of the Zen 3 host); make demo DEMO_DP=0.01 for a finer run
 DEMO_DP ?= 0.02
 DEMO_T  ?= 20
 
