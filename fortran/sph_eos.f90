@@ -42,7 +42,9 @@ contains
 
   !> p and c of n particles from their densities: tait_pressure and tait_sound_speed over
   !> arrays, with the test on gamma taken once, outside the loop, so that the loop
-  !> vectorises (called twice a step; the same operations, so the same values).
+  !> vectorises (called twice a step; the same operations, so the same values).  The
+  !> gamma = 7 formulas are written out again: in the shared library gcc does not inline
+  !> the exported functions into the loop, and one call per particle cost 2 % of a step.
   subroutine tait_refresh(n, rho, rho0, b, c0, gamma, p, c)
     integer, intent(in) :: n
     real(dp), intent(in) :: rho(n), rho0, b, c0, gamma
