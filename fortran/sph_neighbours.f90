@@ -265,7 +265,8 @@ contains
     nw = 0
     call grid_cell_xz(i, ix, iz)
     ! the 3x3 cells, as runs of consecutive particles (the three cells of a row are
-    ! consecutive within a tile), scanned in order
+    ! consecutive within a tile), scanned in order; inactive particles sit in the extra
+    ! cell, outside every run, so the scan needs no test on them
     r1 = 1; r2 = 0
     do dz = -1, 1
      do dx = -1, 1
