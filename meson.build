@@ -98,6 +98,7 @@ py.install_sources(
   'pysph_driver/plots.py',
   'pysph_driver/probes.py',
   'pysph_driver/progress.py',
+  'pysph_driver/provenance.py',
   'pysph_driver/report.py',
   'pysph_driver/overtopping.py',
   'pysph_driver/runner.py',

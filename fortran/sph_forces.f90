@@ -177,8 +177,8 @@ contains
     !$omp end do
     ! static, like the O(N) loops of the step: each thread takes the block of particles (in
     ! cell order, so a compact region) whose state it has just updated, and reads its
-    ! partners mostly from its own caches (docs/performance.md, stop 31: dynamic chunks made
-    ! the two-thread figures jump between two levels)
+    ! partners mostly from its own caches (docs/performance.md: dynamic chunks made the
+    ! two-thread figures jump between two levels)
     !$omp do schedule(static) reduction(max: amax2, cmax, sigma, worst)
     do i = 1, ps%n
       if (mixed) then

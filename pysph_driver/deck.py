@@ -3,7 +3,7 @@
 An SPHysics deck is the sequence of answers that the SPHysics v2.2 2-D generator
 (``SPHYSICSgen_2D``) reads from standard input, one ``read(*,*)`` per line.  Which question
 comes next depends on earlier answers, so the deck is read here exactly in the generator's
-order (see ``../shared/docs/legacy-input.md``); follow-up questions that the generator asks
+order (see ``docs/legacy-input.md``); follow-up questions that the generator asks
 (wall, obstacle, wavemaker, gate, sliding wedge, floating body, solitary wave, fill region)
 are followed too, so every deck the generator accepts for geometry 1 (BOX) or 2 (BEACH) is
 read completely.

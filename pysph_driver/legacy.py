@@ -184,7 +184,7 @@ def load_deck_case(path: str | Path) -> Case:
 
 def front_and_column(x: np.ndarray, z: np.ndarray, left_band: float = 0.1) -> tuple[float, float]:
     """Surge front (max x of fluid) and the water height at the left wall (max z of fluid
-    with x < left_band), the quantities of ../shared/reference/.../front_and_column.csv."""
+    with x < left_band), the quantities of tests/data/sphysics/case1/front_and_column.csv."""
     front = float(np.max(x)) if x.size else math.nan
     col = z[x < left_band]
     return front, (float(np.max(col)) if col.size else math.nan)

@@ -28,6 +28,7 @@ import numpy as np
 from .case import Case, to_dict, to_toml
 from .errors import InputError
 from .probes import PADDLE_FIELDS, Probes, Series
+from .provenance import code_version, cpu_model
 
 log = logging.getLogger(__name__)
 
@@ -102,6 +103,8 @@ class RunWriter:
             a["format"] = "pysph-driver run 1"
             from . import __version__
             a["version"] = __version__
+            a["code_version"] = code_version()     # the commit that made this run
+            a["cpu"] = cpu_model()
             a["dp"] = case.particles.dp
             a["h"] = case.h
             a["c0"] = case.c0

@@ -85,7 +85,7 @@ class _PistonBase:
         mean elevation is what the controller is told (meant to average out a motion of the
         SPH surface next to the paddle that differs from column to column; in the validation
         flume it did not lower the wave the absorbing paddle sends out by itself:
-        docs/validation/notes.md, stop 29)."""
+        docs/validation.md, irregular waves)."""
         return self.gauge_offset + self.gauge_spacing * np.arange(self.gauge_count)
 
     def gauge_positions(self) -> np.ndarray:

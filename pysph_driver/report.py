@@ -307,8 +307,7 @@ def spectral_window(win, period: float, wave) -> tuple[tuple[float, float] | Non
     components exactly; over a part of one, energy leaks between bins whose wavenumbers
     differ across the gauges, and Mansard & Funke's separation then moves 10-20 % of the
     wave into the other direction (a perfect absorber read 14-18 % over 8.5 s of a 19.5 s
-    repeat period in the linear flume of tools/irregular_synthetic.py;
-    docs/validation/notes.md, issue 9)."""
+    repeat period in the linear flume of tools/irregular_synthetic.py)."""
     if win is None:
         return None, None
     length = win[1] - win[0]

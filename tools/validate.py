@@ -89,7 +89,34 @@ def _complete(run_dir: Path) -> bool:
         return False
 
 
+# the run directories of the section being made, for its provenance record
+_SECTION_RUNS: list[Path] = []
+
+
+def _provenance(section: str) -> dict:
+    """Where the section's record comes from, read from its runs' run.h5: the commit (all
+    runs of a record must share it), the date the last run ended, the CPU model, the
+    thread count and the summed wall time; and the command that made it."""
+    import datetime
+    import h5py
+    commits, cpus, threads, wall, ended = set(), set(), set(), 0.0, 0.0
+    for out in dict.fromkeys(_SECTION_RUNS):
+        with h5py.File(out / "run.h5", "r") as fh:
+            commits.add(str(fh.attrs.get("code_version", "not recorded")))
+            cpus.add(str(fh.attrs.get("cpu", "not recorded")))
+            r = fh["run"].attrs
+            threads.add(int(r.get("threads", 0)))
+            wall += float(r.get("wall_time", math.nan))
+        ended = max(ended, (out / "run.h5").stat().st_mtime)
+    _SECTION_RUNS.clear()
+    return {"section": section, "commit": ", ".join(sorted(commits)),
+            "date": datetime.datetime.fromtimestamp(ended, datetime.timezone.utc).strftime("%Y-%m-%d"),
+            "cpu": ", ".join(sorted(cpus)), "threads": ", ".join(str(n) for n in sorted(threads)),
+            "wall_s": wall, "command": " ".join(["python tools/validate.py", *sys.argv[1:]])}
+
+
 def _run(case: Path | str, out: Path, args: list[str], threads: int) -> float:
+    _SECTION_RUNS.append(out)
     if _complete(out):
         print(f"  {out.name}: already complete")
         import h5py
@@ -1277,19 +1304,23 @@ def main() -> int:
     if args.only in (None, "generation"):
         print("generation:")
         gen = generation(H / 10, args.threads)
+        gen["provenance"] = _provenance("generation")
     if args.only in (None, "breakwater"):
         print("breakwater:")
         bw = breakwater(args.dp, args.tmax, args.threads)
+        bw["provenance"] = _provenance("breakwater")
     so = None
     if args.only in (None, "second_order"):
         so = []
         for name in (SO_CASES if args.so_case == "both" else (args.so_case,)):
             print(f"second order ({name}):")
             so.append(second_order(args.so_dp, args.threads, SO_CASES[name], args.so_control))
+            so[-1]["provenance"] = _provenance("second_order")
     ot = None
     if args.only in (None, "overtopping"):
         print("overtopping:")
         ot = overtopping(args.ot_dp, args.threads)
+        ot["provenance"] = _provenance("overtopping")
     irr = None
     if args.only == "irregular":        # long: only on request
         print("irregular:")
@@ -1302,6 +1333,7 @@ def main() -> int:
         if args.irr_calibrated:
             irr["generation_calibrated"] = irregular_calibrated(args.irr_dp, args.threads, args.irr_boundary,
                                                                 absorber, args.irr_array, args.irr_kernel)
+        irr["provenance"] = _provenance("irregular")
         irregular_figure(irr)
     short = None
     if args.only == "irregular_absorption":   # one run: only on request
@@ -1309,16 +1341,19 @@ def main() -> int:
         short = irregular_short(args.irr_dp, args.threads, "delay" if args.irr_absorber_delay else args.irr_absorber,
                                 args.irr_kernel, args.irr_hs, args.irr_calibrated, args.irr_gauge_offset,
                                 args.irr_gains_from, args.irr_gauge_count)
+        short["provenance"] = _provenance("irregular_absorption")
     still = None
     if args.only == "still_water":      # one run: only on request
         print("the wall flume in still water:")
         still = still_water(args.irr_dp, args.threads, args.still_control,
                             "delay" if args.irr_absorber_delay else args.irr_absorber, args.irr_kernel,
                             args.irr_gauge_offset, args.irr_gauge_count)
+        still["provenance"] = _provenance("still_water")
     dens = None
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
         dens = density(args.density_dp, args.density_tmax, args.threads)
+        dens["provenance"] = _provenance("density")
     write_report(gen, bw, so, ot, irr, dens, short, still)
     return 0
 
