@@ -12,7 +12,7 @@ from . import __version__
 
 _ROOT = Path(__file__).resolve().parent.parent
 # the paths whose content decides a run's results (documents and tests do not)
-CODE_PATHS = ("fortran", "pysph_driver", "meson.build", "meson.options", "pyproject.toml")
+CODE_PATHS = ("fortran", "pysph_driver", "meson.build", "meson.options")
 
 
 def _git(*args: str) -> str | None:
