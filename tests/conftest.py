@@ -1,4 +1,5 @@
-"""Shared test helpers: paths to the shared reference material and small case builders."""
+"""Test helpers: paths to the SPHysics decks and reference output carried in the repository,
+and small case builders."""
 from __future__ import annotations
 
 import os
@@ -6,11 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 REPO = Path(__file__).resolve().parents[1]
-SHARED = (REPO / ".." / "shared").resolve()
 CASES = REPO / "cases"
+#: The SPHysics v2.2 2-D input decks Case1, 2, 3, 4 and 7 (cases/sphysics/README.md).
+SPHYSICS_DECKS = CASES / "sphysics"
+#: SPHysics v2.2's own output of Case1 (tests/data/README.md).
+SPHYSICS_CASE1 = REPO / "tests" / "data" / "sphysics" / "case1"
 
 
 def load_tool(name: str):
@@ -25,7 +27,7 @@ def load_tool(name: str):
 
 def still_water_case(boundary: str = "repulsive", dp: float = 0.01, t_end: float = 2.0,
                      extra: str = "", lattice: str = "sc") -> str:
-    """TOML of the 1 m x 0.5 m still-water tank of issue 2."""
+    """TOML of a 1 m x 0.5 m tank of still water."""
     return f"""
 name = "still_water_{boundary}"
 [flume]
@@ -52,10 +54,3 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600, env: dict
         e.update(env)
     return subprocess.run([sys.executable, "-m", "pysph_driver", *args], cwd=cwd or REPO,
                           capture_output=True, text=True, timeout=timeout, env=e)
-
-
-@pytest.fixture
-def shared() -> Path:
-    if not SHARED.exists():
-        pytest.skip("../shared is not present")
-    return SHARED

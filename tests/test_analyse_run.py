@@ -1,4 +1,4 @@
-"""`pysph-driver analyse` on short breakwater runs from the test suite (issue 4 Must show 4):
+"""`pysph-driver analyse` on short breakwater runs from the test suite:
 the table is printed, every figure is written, the numbers are finite and sane."""
 from __future__ import annotations
 

@@ -8,7 +8,7 @@ import re
 
 import pytest
 
-from conftest import CASES, run_cli, still_water_case
+from conftest import CASES, SPHYSICS_DECKS, run_cli, still_water_case
 
 
 def _check_refused(tmp_path: Path, case_file: Path, *must_contain: str, extra=()):
@@ -161,27 +161,27 @@ def test_bad_set_override(tmp_path):
     _check_refused(tmp_path, p, "physics.alpha", extra=("--set", "physics.alpha=fast"))
 
 
-def _deck_lines(shared: Path) -> list[str]:
-    return (shared / "legacy_cases" / "Case1" / "Case1.txt").read_text().splitlines(keepends=True)
+def _deck_lines() -> list[str]:
+    return (SPHYSICS_DECKS / "Case1" / "Case1.txt").read_text().splitlines(keepends=True)
 
 
-def test_deck_with_a_missing_line(tmp_path, shared):
-    lines = _deck_lines(shared)
+def test_deck_with_a_missing_line(tmp_path):
+    lines = _deck_lines()
     del lines[17]                                  # the "dx,dz" line
     p = _write(tmp_path, "Case1_missing.txt", "".join(lines))
     msg = _check_refused(tmp_path, p, "line ")
     assert "Case1_missing.txt" in msg
 
 
-def test_deck_with_a_non_numeric_line(tmp_path, shared):
-    lines = _deck_lines(shared)
+def test_deck_with_a_non_numeric_line(tmp_path):
+    lines = _deck_lines()
     lines[10] = "two\t\t\tMaximum Depth (h_SWL) to calculate B\r\n"
     p = _write(tmp_path, "Case1_text.txt", "".join(lines))
     _check_refused(tmp_path, p, "line 11")
 
 
-def test_deck_truncated(tmp_path, shared):
-    lines = _deck_lines(shared)[:25]
+def test_deck_truncated(tmp_path):
+    lines = _deck_lines()[:25]
     p = _write(tmp_path, "Case1_cut.txt", "".join(lines))
     _check_refused(tmp_path, p, "line ")
 

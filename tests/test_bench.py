@@ -1,4 +1,4 @@
-"""`pysph-driver bench` (issue 5): the table and the JSON it writes (speed itself is measured
+"""`pysph-driver bench`: the table and the JSON it writes (speed itself is measured
 by the command, never asserted in a test)."""
 from __future__ import annotations
 

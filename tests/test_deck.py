@@ -13,8 +13,10 @@ from pysph_driver.deck import (Beach, Box, Deck, looks_like_deck, read_deck, rea
                                read_motion_file)
 from pysph_driver.errors import InputError
 
-LEGACY = Path(__file__).resolve().parents[1].parent / "shared" / "legacy_cases"
-REFERENCE = LEGACY.parent / "reference" / "sphysics2d_case1"
+from conftest import SPHYSICS_CASE1, SPHYSICS_DECKS
+
+LEGACY = SPHYSICS_DECKS
+REFERENCE = SPHYSICS_CASE1
 CASES = ["Case1", "Case2", "Case3", "Case4", "Case7"]
 
 

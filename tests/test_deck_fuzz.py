@@ -5,14 +5,15 @@ from __future__ import annotations
 import logging
 import random
 import re
-from pathlib import Path
 
 import pytest
 
 from pysph_driver.deck import Deck, looks_like_deck, read_deck, read_deck_text
 from pysph_driver.errors import InputError
 
-LEGACY = Path(__file__).resolve().parents[1].parent / "shared" / "legacy_cases"
+from conftest import SPHYSICS_DECKS
+
+LEGACY = SPHYSICS_DECKS
 CASES = ["Case1", "Case2", "Case3", "Case4", "Case7"]
 SEED = 20240611
 N_PER_CASE = 260          # 5 x 260 = 1300 text mutants, plus the files below

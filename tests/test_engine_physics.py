@@ -1,4 +1,4 @@
-"""Physics of the engine: still water in a tank, for each boundary type (issue 2).
+"""Physics of the engine: still water in a tank, for each boundary type.
 The Case1 dam break against SPHysics is in test_legacy.py."""
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from conftest import still_water_case
 
 @pytest.mark.parametrize("boundary", ["repulsive", "dynamic", "extrapolated"])
 def test_still_water_tank(boundary):
-    """1 m x 0.5 m tank at rest for 2 s, dp = 0.01 m (issue 2, Must show 1), with Monaghan's
+    """1 m x 0.5 m tank at rest for 2 s, dp = 0.01 m, with Monaghan's
     artificial viscosity at alpha = 0.3, the value of SPHysics' Case1 deck (its decks use
     0.08-0.3; the dam-break test runs that deck).
 

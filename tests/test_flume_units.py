@@ -1,4 +1,4 @@
-"""Wave-maker control and probes of the flume (issue 3): controller steps by hand
+"""Wave-maker control and probes of the flume: controller steps by hand
 (Didier & Neves 2012, Eqs. 13-17), free-surface gauges on still water and on an inclined
 surface, the wall force on hydrostatics, and bad flume input."""
 from __future__ import annotations

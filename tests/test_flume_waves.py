@@ -1,4 +1,6 @@
-"""Wave generation and active absorption in the flume (issue 3, Must show 1-3).
+"""Wave generation and active absorption in the flume: the wave train's height and period,
+mixed against double precision, the energy left after the end wall's reflection with and
+without the absorbing paddle, and the paddle gauge on still water.
 
 Coarse versions (dp = H/5) that fit in the test suite; generation at dp = H/10 and the
 40 s breakwater runs are in `make validate` (docs/validation.md)."""
@@ -122,9 +124,8 @@ def test_mixed_precision_train_matches_double(coarse_runs):
     double run's (about 4 % in height; measured +2.7 %), and the 27 gauge records differ by
     less than 0.3 of their rms (measured 0.145: at H/dp = 5 round-off changes which
     particles make the surface noise; the double record stretched in time by 2 % gives
-    0.3).  (Until stop 22 this compared waves 3-6 of the 5.6 m generation flume, a run that
-    cost as much as the other three; the Case1 deck in test_legacy.py checks the mixed
-    dam break against SPHysics.)"""
+    0.3).  (The Case1 deck in test_legacy.py checks the mixed dam break against
+    SPHysics.)"""
     _, _, td, ed = coarse_runs["absorbing"]
     _, _, tm, em = coarse_runs["absorbing_mixed"]
     double = _wave_energy(coarse_runs["absorbing"], TRAIN_WINDOW)
@@ -161,8 +162,8 @@ def test_absorption_removes_the_reflected_waves(coarse_runs):
 
 
 def test_paddle_gauge_reads_zero_on_still_water():
-    """Issue 3 Must show 3: within 0.25 dp over 1 s, here at the coarse test spacing
-    dp = 0.02 m (measured 0.043 dp; until stop 22 at dp = 0.01 m, eight times the work)."""
+    """The paddle's free-surface gauge on still water reads zero within 0.25 dp over 1 s,
+    here at the coarse test spacing dp = 0.02 m (measured 0.043 dp)."""
     dp = 0.02
     text = flat_flume(1.0, dp, "absorbing", 1.0, gauges=(0.5,)).replace(f"height = {H}", "height = 1e-9")
     run = Run(case_from_text(text), threads=2)

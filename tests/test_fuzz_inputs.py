@@ -1,4 +1,4 @@
-"""Fuzz tests of the TOML case reader and the CLI (issue 7): thousands of generated bad
+"""Fuzz tests of the TOML case reader and the CLI: thousands of generated bad
 inputs give a one-line InputError (or a valid case), never another exception."""
 from __future__ import annotations
 

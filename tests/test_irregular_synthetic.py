@@ -1,9 +1,9 @@
-"""The absorption measures of issue 9 on a linear wall flume whose paddle reflection is known
-(tools/irregular_synthetic.py; docs/validation/notes.md, stop 26).
+"""The absorption measures of the validation on a linear wall flume whose paddle reflection is known
+(tools/irregular_synthetic.py; docs/validation/notes.md).
 
 The regular-train measure (tools/regular_absorption.py's windows and band) recovers the
 reflection that was put in to about 0.5 point.  The irregular measure of tools/validate.py
-reads 14 % for a perfect absorber: its floor is above Must show 1's 10 %."""
+reads 14 % for a perfect absorber: its floor is above the 10 % reflection criterion of docs/validation.md."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,6 +1,6 @@
 """SPHysics compatibility: decks run as written, the Case1 dam break against SPHysics v2.2's
-own output (issue 2 Must show 2; issue 6 Must show 2), legacy output files read back, and
-the convert command (issue 6 Must show 1, 3, 4)."""
+own output (surge front and water height at the left wall), SPHysics-format output files
+read back, and the convert command (a deck as a TOML case with the same particles)."""
 from __future__ import annotations
 
 import csv
@@ -16,17 +16,15 @@ from pysph_driver.geometry import build_particles
 from pysph_driver.legacy import deck_to_case
 from pysph_driver.output import RunFile, read_part_file
 
-from conftest import SHARED, run_cli
+from conftest import SPHYSICS_CASE1, SPHYSICS_DECKS, run_cli
 
-REF = SHARED / "reference" / "sphysics2d_case1"
-DECKS = SHARED / "legacy_cases"
+REF = SPHYSICS_CASE1
+DECKS = SPHYSICS_DECKS
 
 
 @pytest.fixture(scope="module")
 def case1_run(tmp_path_factory):
     """The Case1 deck as written (tmax cut to 1 s), with SPHysics-format output."""
-    if not DECKS.exists():
-        pytest.skip("../shared is not present")
     out = tmp_path_factory.mktemp("case1") / "run"
     res = run_cli("run", str(DECKS / "Case1" / "Case1.txt"), "--out", str(out), "--tmax", "1.0",
                   "--legacy-output", "--quiet", timeout=1200)

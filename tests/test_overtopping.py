@@ -1,4 +1,4 @@
-"""Overtopping gauge (issue 9): the discharge across a crest line, checked on a uniform
+"""Overtopping gauge: the discharge across a crest line, checked on a uniform
 current (analytic) and against particle bookkeeping on a dam break over a weir; the
 event split and EurOtop's vertical-wall formulas."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Runs that survive (issue 7): checkpoint/restart bitwise, SIGINT, SIGKILL, instability."""
+"""Runs that survive: checkpoint/restart bitwise, SIGINT, SIGKILL, instability."""
 from __future__ import annotations
 
 import os

@@ -1,5 +1,5 @@
 """The SPH flume's waves against linear dispersion: the first standing mode of a closed tank
-(tools/standing_wave.py; issue 9, docs/validation/notes.md, stop 25).
+(tools/standing_wave.py; docs/validation/notes.md).
 
 The tank is half a wavelength of the 1 s linear wave long (kd = 1.26, the top of the
 irregular spectrum's first-order band), started level with the mode's linear velocity field.

@@ -1,4 +1,4 @@
-"""The wall flume of tools/validate.py (issue 9, Must show 1): its cases are valid and say what
+"""The wall flume of tools/validate.py (the absorption validation): its cases are valid and say what
 the report says they are, and its windows follow from the group velocities as documented."""
 from __future__ import annotations
 
@@ -71,7 +71,7 @@ def test_wall_flume_cases_load(validate, absorber):
 
 
 def test_still_water_and_gauge_offset_cases(validate):
-    """The still-water runs (stop 28) are the whole-repeat-period design with a sea too small
+    """The still-water runs are the whole-repeat-period design with a sea too small
     to matter, and the gauge offset reaches the case, its runs and records by name."""
     from pysph_driver.case import case_from_text, validate_case
     for control in ("absorbing", "none"):
@@ -129,7 +129,7 @@ def test_wall_flume_windows(validate):
 
 
 def test_gauge_strip_case_and_names(validate):
-    """A strip of absorption gauges (stop 29) reaches the case, and its runs and records
+    """A strip of absorption gauges reaches the case, and its runs and records
     are named by the strip's count and span, apart from the one-gauge ones."""
     from pysph_driver.case import case_from_text, validate_case
     strip = case_from_text(validate._irregular_case(0.01, "absorbing", absorber="delay", array=True, kernel="cubic",
@@ -146,7 +146,7 @@ def test_gauge_strip_case_and_names(validate):
 
 
 def test_measured_absorber_case(validate):
-    """The absorber fitted to the measured paddle (stop 30) carries the measured response into
+    """The absorber fitted to the measured paddle carries the measured response into
     the case, and its fit beats the long-wave gain with the delay in linear theory over the band."""
     import numpy as np
     from pysph_driver import paddle
