@@ -1,5 +1,5 @@
 """The absorption measures of the validation on a linear wall flume whose paddle reflection is known
-(tools/irregular_synthetic.py; docs/validation/notes.md).
+(tools/irregular_synthetic.py).
 
 The regular-train measure (tools/regular_absorption.py's windows and band) recovers the
 reflection that was put in to about 0.5 point.  The irregular measure of tools/validate.py

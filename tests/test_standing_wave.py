@@ -1,10 +1,10 @@
 """The SPH flume's waves against linear dispersion: the first standing mode of a closed tank
-(tools/standing_wave.py; docs/validation/notes.md).
+(tools/standing_wave.py; docs/methods.md section 2).
 
 The tank is half a wavelength of the 1 s linear wave long (kd = 1.26, the top of the
 irregular spectrum's first-order band), started level with the mode's linear velocity field.
 With the cubic-spline kernel the SPH frequency is 1.0-1.5 % above linear theory's at
-dp = 0.01-0.0133 m; the paper's quadratic kernel is 3-5 % above it (notes.md)."""
+dp = 0.01-0.0133 m; the paper's quadratic kernel is 3-5 % above it (docs/methods.md)."""
 from __future__ import annotations
 
 import math
@@ -30,7 +30,7 @@ def test_standing_wave_frequency_follows_linear_dispersion_with_the_cubic_kernel
     sw = load_tool("standing_wave")
     r = sw.measure(0.0133, 1, "cubic", duration=3.0)
     # measured 1.013 (3 s) and 1.015 (4 s); linear theory 1 exactly.  The quadratic kernel
-    # gives 1.03-1.04 here (notes.md).
+    # gives 1.03-1.04 here (docs/methods.md section 2).
     assert abs(r["frequency_ratio"] - 1.0) < 0.025, r
     # the mode was started with amplitude 10 mm; a fit far from it is not this mode
     assert 0.007 < r["amplitude"] < 0.013, r

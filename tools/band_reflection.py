@@ -1,5 +1,5 @@
 """The absorbing paddle's reflection of the irregular sea, from its reflection per frequency
-(issue 9, Must show 1; docs/validation/notes.md, stop 26).
+(the regular trains of docs/validation/cases/regular_train_T*_delay_cubic.toml).
 
 The absorber is linear at these heights, so the Hm0 it sends back is its reflection per
 frequency Kr(f), measured on regular trains (tools/regular_absorption.py), weighted by the
@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import validate as v                                     # noqa: E402
 import regular_absorption as ra                          # noqa: E402
 
-# The cubic-kernel trains of notes.md (stops 25-26): run, period (s), window (s)
+# The cubic-kernel trains (docs/validation/cases/regular_train_T*_delay_cubic.toml): run, period (s), window (s)
 CUBIC_TRAINS = (("regular_train_T1.6_delay_cubic", 1.6, (10.5, 15.3)),
                 ("regular_train_T1.3_delay_cubic", 1.3, (10.3, 15.5)),
                 ("regular_train_T1.15_delay_cubic", 1.15, (10.5, 15.1)),

@@ -1,11 +1,11 @@
-"""The T = 1.0 s train's phase and amplitude along the flume against linear theory (issue 9).
+"""The T = 1.0 s train's phase and amplitude along the flume against linear theory.
 
     python tools/gauge_line.py docs/validation/runs/regular_train_T1.0_line 3.0 5.0
 
 For every gauge (and the paddle's own, at its offset) the complex amplitude at 1 Hz over the
 window, over linear theory's wave for the paddle's recorded motion (Biesel, linear k; the near
 field at the paddle's gauge), and the wavenumber of the phase's slope over 0.1-0.55 m and
-0.6-1.05 m.  A one-off diagnostic of docs/validation/notes.md, kept so its numbers can be
+0.6-1.05 m.  A diagnostic of the absorbing paddle's near field, kept so its numbers can be
 remade.
 """
 import math

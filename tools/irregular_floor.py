@@ -1,4 +1,4 @@
-"""The separation's own floor in the irregular wall flume (issue 9, Must show 1).
+"""The separation's own floor in the irregular wall flume.
 
 For each run of docs/validation/runs/ named on the command line, Mansard & Funke's
 least-squares separation on the three gauges (0.6, 0.79, 1.05 m) over 0.5-1.5 fp, in three

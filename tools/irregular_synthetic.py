@@ -1,4 +1,4 @@
-"""The wall flume's absorption measure on a linear flume whose answer is known (issue 9, MS 1).
+"""The wall flume's absorption measure on a linear flume whose answer is known.
 
 A linear model of tools/validate.py's irregular wall flume: the paddle at x = 0 sends the
 target wave (the same components, ramp, stop and seed as the SPH runs) plus R times what

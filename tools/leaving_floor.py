@@ -1,5 +1,4 @@
-"""The wave leaving the absorbing paddle at frequencies where nothing arrives to reflect
-(issue 9, Must show 1; docs/validation/notes.md, stop 27).
+"""The wave leaving the absorbing paddle at frequencies where nothing arrives to reflect.
 
 In the regular trains against the wall (band_reflection.CUBIC_TRAINS) the paddle should send
 back only its reflection of the train, at the train's frequency.  Mansard & Funke on the

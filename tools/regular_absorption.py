@@ -1,4 +1,4 @@
-"""The absorbing paddle's reflection of one frequency, measured in a wall flume (issue 9).
+"""The absorbing paddle's reflection of one frequency, measured in a wall flume.
 
 A regular train is generated, stopped, comes back from the end wall and meets the absorbing
 paddle.  Over a window in which only the arriving train and the paddle's answer are at the
@@ -14,7 +14,8 @@ the phase and amplitude of the generated train across the array over T0-T1 (befo
 reflection is back), instead of linear theory's k and no decay.
 
 RUN: a run directory (or its run.h5); the gauges used are those at 0.6-1.05 m (the array
-of tools/validate.py, IRR_ARRAY).  docs/validation/notes.md (issue 9) gives the runs.
+of tools/validate.py, IRR_ARRAY).  The cases are
+docs/validation/cases/regular_train_*.toml.
 """
 from __future__ import annotations
 

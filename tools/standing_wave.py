@@ -15,7 +15,7 @@ hydrostatic):
 sine a e^{-gamma t} sin(omega t + phi) fitted to that modal amplitude gives the SPH flume's
 frequency and damping.  The physics is the validation flume's (quadratic kernel, laminar +
 SPS, repulsive walls, c0 = 12 sqrt(gd), no density filter) unless --set says otherwise.
-docs/validation/notes.md (issue 9, stop 25) gives the measurements; tests/test_waves_dispersion.py
+docs/methods.md section 2 gives the measurements; tests/test_standing_wave.py
 runs the coarse version.
 """
 from __future__ import annotations

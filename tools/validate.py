@@ -1,30 +1,34 @@
-"""`make validate`: the long runs of the validation report (docs/validation.md).
+"""`make validate`: the validation runs and the reference document docs/validation.md.
 
-1. Wave generation in a long flat flume at dp = H/10: mean height over waves 3-6 at
-   x = 2 m against the target H, and the period.
-2. The breakwater case of Didier & Neves (2012) for 40 s at dp = 0.01 m, with and without
-   absorption: reflection coefficient, wave-height variation at x = 2 m, peak wall force,
-   mean paddle drift, beside the paper's values; the paper's figures.
-3. Second-order generation (Madsen 1971): the free second harmonic along a flat flume with a
-   first-order and with a second-order plain piston, bound and free parts separated along a
-   gauge array (pysph_driver.analysis.second_harmonics), for two waves of the same Ursell
-   number: the breakwater wave ("steep") and one of half its steepness ("mild").
-5. Irregular waves (JONSWAP): the incident spectrum near the paddle against the target
-   (Hm0, Tp) in a long flume ending on a beach, and the paddle's own reflection of the
-   waves a vertical wall sends back (Mansard & Funke), absorbing against fixed.
-6. Density treatments on the breakwater case: Shepard filter everywhere, near the
-   structure only (the case), and delta-SPH density diffusion (Molteni & Colagrossi 2009):
-   wave-height decay along the flume and the noise on the wall force.
-4. Overtopping of the low-crested caisson (cases/overtopping.toml): the volume the crest
-   gauge counts per event against the fluid found behind it, and the mean discharge beside
-   EurOtop's formulas for vertical walls.
+Sections (`--only NAME`; without it: dam_break, generation, breakwater, second_order, overtopping):
 
-Runs go to docs/validation/runs/ (not committed: large); numbers and figures are written to
-docs/validation.md and docs/validation/figures/.  Each run is skipped when its run.h5 is
-already complete, so an interrupted validation resumes.
+- dam_break: SPHysics v2.2's Case1 deck (cases/sphysics/Case1/Case1.txt) to t = 1 s, the surge
+  front and the water column at the left wall at each output time against SPHysics's own output
+  (tests/data/sphysics/case1/front_and_column.csv).  About 20-30 s on 2 threads of an AMD
+  EPYC (family 25 model 1).
+- generation: a long flat flume at dp = H/10, mean height of waves 3-6 at x = 2 m and their
+  period against the target.
+- breakwater: the case of Didier & Neves (2012) for 40 s, with and without absorption:
+  reflection coefficient, wave-height variation at x = 2 m, wall force, paddle drift, beside
+  the paper's values; the paper's figures.
+- second_order: the free second harmonic along a flat flume with a first-order and with a
+  second-order piston (Madsen 1971), bound and free parts separated along a gauge array, for
+  two waves of the same Ursell number.
+- overtopping: the low-crested caisson (cases/overtopping.toml): the volume the crest gauge
+  counts per event against the fluid found behind it, the mean discharge beside EurOtop.
+- irregular, irregular_absorption, still_water: a JONSWAP sea in a wall flume: the incident
+  spectrum against the target, and the absorbing paddle's reflection of the waves the wall
+  sends back (on demand only: long).
+- density: Shepard filter everywhere, near the structure only, and delta-SPH on the
+  breakwater case (on demand only).
 
-usage: python tools/validate.py [--only generation|breakwater|second_order|overtopping|irregular|irregular_absorption|still_water|density] [--tmax 40] [--dp 0.01] [--threads N]
-       [--so-dp 0.01] [--so-case both|steep|mild] [--so-control none|absorbing] [--ot-dp 0.01] [--irr-dp 0.02 [--irr-boundary dynamic|extrapolated] [--irr-calibrated]]
+Every record in docs/validation/results.json carries its provenance (commit, date, CPU model,
+threads, wall time, command).  `--report` rewrites docs/validation.md from results.json
+without running anything.  Runs go to docs/validation/runs/ (`--runs`; not committed); each
+run is skipped when its run.h5 is already complete, so an interrupted validation resumes.
+
+usage: python tools/validate.py [--only SECTION] [--report] [--runs DIR] [--results FILE]
+       [--report-to FILE] [--threads N] [section options: see --help]
 """
 from __future__ import annotations
 
@@ -41,7 +45,11 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs"
+# where runs, records, the report and its figures go (main() sets them from --runs,
+# --results and --report-to; the figures and the breakwater table sit beside the report)
 RUNS = DOCS / "validation" / "runs"
+RESULTS = DOCS / "validation" / "results.json"
+REPORT = DOCS / "validation.md"
 FIGS = DOCS / "validation" / "figures"
 H, T, D = 0.10, 1.3, 0.266
 GEN_LENGTH, GEN_T_END = 8.0, 10.5
@@ -130,6 +138,79 @@ def _run(case: Path | str, out: Path, args: list[str], threads: int) -> float:
     return time.time() - t0
 
 
+DAM_BREAK_DECK = REPO / "cases" / "sphysics" / "Case1" / "Case1.txt"
+DAM_BREAK_REF = REPO / "tests" / "data" / "sphysics" / "case1" / "front_and_column.csv"
+DAM_BREAK_TMAX = 1.0
+# the comparison of tests/test_legacy.py: surge front at 0.2, 0.4, 0.6 s (it reaches the right
+# wall at about 0.75 s), water column at the left wall at 0.5 and 1.0 s, each within 5 %
+DAM_BREAK_CHECKS = (("front", 0.2), ("front", 0.4), ("front", 0.6), ("column", 0.5), ("column", 1.0))
+DAM_BREAK_TOLERANCE = 0.05
+
+
+def dam_break(threads: int, tmax: float = DAM_BREAK_TMAX) -> dict:
+    """SPHysics v2.2's Case1 deck as written, to tmax: the surge front (largest x of the fluid)
+    and the water column at the left wall (largest z of the fluid with x < 0.1 m) at each output
+    time, against the same quantities of SPHysics's own run of the deck."""
+    import csv
+    from pysph_driver.legacy import front_and_column
+    from pysph_driver.output import RunFile
+    out = RUNS / "dam_break_case1"
+    wall = _run(DAM_BREAK_DECK, out, ["--tmax", f"{tmax:g}"], threads)
+    rows = list(csv.DictReader(DAM_BREAK_REF.open()))
+    t_ref = np.array([float(r["time_s"]) for r in rows])
+    ref = {"front": np.array([float(r["front_x_m"]) for r in rows]),
+           "column": np.array([float(r["column_height_at_left_wall_m"]) for r in rows])}
+    times, ours, theirs = [], {"front": [], "column": []}, {"front": [], "column": []}
+    with RunFile(out) as rf:
+        info = rf.run_info()
+        snap_times = rf.snapshot_times()
+        for i, t in enumerate(snap_times):
+            k = int(np.argmin(np.abs(t_ref - t)))
+            if abs(t_ref[k] - t) > 1e-3:        # an output SPHysics did not write
+                continue
+            snap = rf.snapshot(i)
+            f = snap["kind"] == 0
+            front, column = front_and_column(snap["x"][f], snap["z"][f])
+            times.append(float(t))
+            for name, v in (("front", front), ("column", column)):
+                ours[name].append(v)
+                theirs[name].append(float(ref[name][k]))
+        n_fluid = int(np.count_nonzero(rf.snapshot(0)["kind"] == 0))
+        dp = float(rf.case().particles.dp)
+    rel = {n: [a / b - 1.0 for a, b in zip(ours[n], theirs[n])] for n in ours}
+    checks = []
+    for name, t_want in DAM_BREAK_CHECKS:
+        if t_want > tmax + 1e-9:
+            continue
+        j = int(np.argmin(np.abs(np.asarray(times) - t_want)))
+        checks.append({"quantity": name, "t": times[j], "ours": ours[name][j], "sphysics": theirs[name][j],
+                       "relative": rel[name][j], "met": abs(rel[name][j]) < DAM_BREAK_TOLERANCE})
+    rec = {"deck": str(DAM_BREAK_DECK.relative_to(REPO)), "reference": str(DAM_BREAK_REF.relative_to(REPO)),
+           "tmax": tmax, "dp": dp, "n_fluid": n_fluid, "steps": int(info.get("steps", 0)), "times": times,
+           "front": ours["front"], "front_sphysics": theirs["front"],
+           "column": ours["column"], "column_sphysics": theirs["column"],
+           "checks": checks, "tolerance": DAM_BREAK_TOLERANCE,
+           "max_relative_front": float(np.max(np.abs(rel["front"]))),
+           "max_relative_column": float(np.max(np.abs(rel["column"]))), "wall_s": wall}
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.6))
+    for a, name, label in ((ax[0], "front", "surge front x (m)"), (ax[1], "column", "water column at the left wall (m)")):
+        keep = t_ref <= tmax + 0.01
+        a.plot(t_ref[keep], ref[name][keep], "k-", lw=1.2, label="SPHysics v2.2")
+        a.plot(times, ours[name], "o", ms=3, color="C0", label="pysph_driver")
+        a.set_xlabel("t (s)")
+        a.set_ylabel(label)
+        a.legend(fontsize=8)
+    fig.suptitle(f"SPHysics Case1 dam break, dp = {dp:g} m", fontsize=10)
+    fig.tight_layout()
+    FIGS.mkdir(parents=True, exist_ok=True)
+    fig.savefig(FIGS / "dam_break_case1.png", dpi=110)
+    plt.close(fig)
+    return rec
+
+
 def generation(dp: float, threads: int) -> dict:
     from pysph_driver.output import RunFile
     sys.path.insert(0, str(REPO / "tests"))
@@ -162,6 +243,7 @@ def breakwater(dp: float, tmax: float, threads: int) -> dict:
     wall_b = _run(REPO / "cases" / "breakwater.toml", out_b, common + ["--set", "paddle.control=none"], threads)
     window = (15.0, tmax) if tmax > 20 else None
     text = report.analyse_run(out_a / "run.h5", window=window, figures=FIGS, against=out_b / "run.h5")
+    text = text.replace(f"{REPO}/", "")          # the table names runs and figures relative to the repository
     ra = report.analyse(out_a / "run.h5", window=window)
     rb = report.analyse(out_b / "run.h5", window=window)
 
@@ -302,18 +384,18 @@ IRR_ALONG = (2.0, 4.0, 6.0, 7.5)     # the wave height along the flume (damping)
 IRR_WALLS = ("repulsive", "dynamic", "extrapolated")   # the walls the wall flume is run with
 # The absorption is also read over the first-order band: Mansard & Funke's separation is
 # linear, and above 1.5 fp the bound second harmonics (2 fp, travelling with their
-# primaries) outweigh the free waves in both directions.  Fixed before the dp = 0.01 m
-# gauge-delay run (docs/validation/notes.md, section 5).
+# primaries) outweigh the free waves in both directions.
 IRR_FIRST_ORDER = (0.5, 1.5)
-# A gauge array for the absorption measure (stop 22, `--irr-array`): every 0.025 m over the
+# A gauge array for the absorption measure (`--irr-array`): every 0.025 m over the
 # span of the three separation gauges, which keeps the windows of irregular_windows(), and
 # 0.79 m.  The least-squares separation over 20 gauges instead of 3 lowers the floor its
 # residual puts on each direction (0.55-0.64 mm with three gauges, 8-9 % of the arriving
 # wave: tools/irregular_floor.py); the gauges do not change the run.
 IRR_ARRAY = tuple(sorted({round(0.6 + 0.025 * i, 3) for i in range(19)} | {0.79}))
 # The absorbing paddle's variants: run-name tag, record-key tag, case setting, label.
-# The SPH paddle's wave at its absorption gauges against linear theory, measured on run E of stop
-# 29 (dp = 0.01 m, cubic kernel, Hs = 0.08 m, 4 gauges at 5-20 dp) before any reflection was back:
+# The SPH paddle's wave at its absorption gauges against linear theory, measured on the run of
+# record irregular_repeats_cubic_gauges4_5to20dp_calibrated_delay_dp0.01 (dp = 0.01 m, cubic
+# kernel, Hs = 0.08 m, 4 gauges at 5-20 dp) before any reflection was back:
 # `pysph-driver paddle-response docs/validation/runs/irregular_wall_cubic_gauges4_5to20dp_absorbing_
 # delay_calibrated_repeats_array_dp0.01 --band 0.38 1.16 --bands 5` ([f Hz, gain, phase deg]).
 IRR_RESPONSE = [[0.458, 0.9085, -0.46], [0.614, 0.9331, -4.96], [0.77, 0.9417, -3.52], [0.926, 0.9248, -2.32],
@@ -321,14 +403,14 @@ IRR_RESPONSE = [[0.458, 0.9085, -0.46], [0.614, 0.9331, -4.96], [0.77, 0.9417, -
 IRR_ABSORBERS = {"long_wave": ("", "", "", ""),
                  "delay": ("_delay", "delay_", "absorber_delay = true", "gauge delay"),
                  "dispersive": ("_dispersive", "dispersive_", 'absorber_gain = "dispersive"', "dispersive gain"),
-                 # the dispersive filter fitted to the loop of the measured paddle (stop 30)
+                 # the dispersive filter fitted to the loop of the measured paddle
                  "measured": ("_measured", "measured_",
                               f'absorber_gain = "dispersive"\nabsorber_response = {IRR_RESPONSE}',
                               "dispersive gain fitted to the measured paddle")}
 
 
 def _absorber(r: dict) -> str:
-    """The absorber variant of a record (the records before stop 21 hold only absorber_delay)."""
+    """The absorber variant of a record (the oldest records hold only absorber_delay)."""
     return r.get("absorber") or ("delay" if r.get("absorber_delay") else "long_wave")
 
 
@@ -360,7 +442,7 @@ def irregular_windows() -> dict:
 
 
 IRR_KERNELS = ("quadratic", "cubic")   # the paper's kernel; the cubic spline follows linear dispersion (methods.md 2)
-# The absorption measured over whole repeat periods (stop 26, `--only irregular_absorption`).  In
+# The absorption measured over whole repeat periods (`--only irregular_absorption`).  In
 # the design above the absorption window is 8.5 s of a 19.5 s repeat period: the arriving
 # wave leaks between Fourier bins whose wavenumbers differ across the array, and a perfect
 # absorber reads 14-18 % (tools/irregular_synthetic.py).  Here the repeat period is 5 Tp =
@@ -420,7 +502,7 @@ def _irregular_case(dp: float, control: str, gains: list | None = None, boundary
     """The wall flume; with gains (the flume's calibration) it runs only to the end of the
     generation window.  boundary: the walls (bed, paddle, end wall) as repulsive particles
     (the paper's), as dynamic boundary particles (they damp a regular wave far less,
-    docs/validation/damping.md, but the absorbing paddle fails over them: section 5's notes),
+    docs/validation/damping.md, but the absorbing paddle fails over them: docs/validation.md),
     or as the same layers held at the fluid's pressure ("extrapolated").  absorber: the
     absorbing paddle's variant, "delay" (it reads its gauge D/sqrt(g d) earlier,
     `paddle.absorber_delay`) or "dispersive" (`paddle.absorber_gain`).  array: the gauges of
@@ -512,7 +594,7 @@ def _separation(run_dir: Path, window, gauges=IRR_SEP):
 
 def irregular(dp: float, threads: int, controls=("absorbing", "none"), boundary: str = "repulsive",
               absorber: str = "long_wave", array: bool = False, kernel: str = "quadratic") -> dict:
-    """Must show 1 of issue 9 in one flume: 8 m, flat, closed by a vertical wall.
+    """Generation and absorption of an irregular sea in one flume: 8 m, flat, closed by a vertical wall.
 
     Generation: the spectrum of the incident wave (Mansard & Funke) over one repeat period
     against the target's.  Absorption: after the target stops, the Hm0 moving away from the
@@ -627,7 +709,7 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
     wave = wall_flume_wave(IRR_SHORT["repeat"], hs)
     gains = None
     if calibrated and gains_from:
-        store = json.loads((DOCS / "validation" / "results.json").read_text())
+        store = json.loads(RESULTS.read_text())
         if "gains" not in store.get(gains_from, {}):
             raise SystemExit(f"--irr-gains-from: results.json has no record {gains_from} with gains")
         gains = store[gains_from]["gains"]
@@ -659,7 +741,7 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
     return out
 
 
-# The flume with (almost) nothing sent (stop 28): the whole-repeat-period design with Hs = 0.1 mm,
+# The flume with (almost) nothing sent: the whole-repeat-period design with Hs = 0.1 mm,
 # so that what leaves the paddle over the absorption windows is what the flume and its paddle
 # make by themselves; the absorbing paddle against the plain piston (control "none").
 STILL_HS = 1e-4
@@ -924,328 +1006,627 @@ def density(dp: float, tmax: float, threads: int) -> dict:
     return out
 
 
-def write_report(gen: dict | None, bw: dict | None, so: list | None = None, ot: dict | None = None,
-                 irr: dict | None = None, dens: dict | None = None, irr_short: dict | None = None,
-                 still: dict | None = None) -> None:
-    path = DOCS / "validation.md"
-    store = DOCS / "validation" / "results.json"
-    results = json.loads(store.read_text()) if store.exists() else {}
+def store_records(results: dict, gen: dict | None = None, bw: dict | None = None, so: list | None = None,
+                  ot: dict | None = None, irr: dict | None = None, dens: dict | None = None,
+                  irr_short: dict | None = None, still: dict | None = None, dam: dict | None = None) -> None:
+    """Put the records just made into results (in place), under their keys; the aliases
+    "overtopping" (the finest dp) and "irregular" (the finest repulsive-wall, quadratic-kernel
+    wall-flume record) follow the records they copy."""
+    if dam is not None:
+        results["dam_break"] = dam
     if gen is not None:
         results["generation"] = gen
     if bw is not None:
         results["breakwater"] = {k: v for k, v in bw.items() if k != "table"}
-        (DOCS / "validation" / "breakwater_table.txt").write_text(bw["table"])
-    for rec in so or []:                # kept per case and dp; the report leads with the finest
+        table = REPORT.parent / REPORT.stem / "breakwater_table.txt"
+        table.parent.mkdir(parents=True, exist_ok=True)
+        table.write_text(bw["table"])
+    for rec in so or []:                # kept per case, control and dp
         results[f"{so_prefix(rec['case'], rec['control'])}_dp{rec['dp']:g}"] = rec
-    so_runs = {(name, control): sorted((v for k, v in results.items()
-                                        if k.startswith(f"{so_prefix(name, control)}_dp")), key=lambda r: r["dp"])
-               for name in SO_CASES for control in ("none", "absorbing")}
-    # overtopping: kept per dp as well; "overtopping" (the report's section) is the finest
+    # overtopping: kept per dp; "overtopping" is the finest
     if "overtopping" in results:
         results.setdefault(f"overtopping_dp{results['overtopping']['dp']:g}", results["overtopping"])
     if ot is not None:
         results[f"overtopping_dp{ot['dp']:g}"] = ot
-    ot_runs = sorted((v for k, v in results.items() if k.startswith("overtopping_dp")), key=lambda r: r["dp"])
+    ot_runs = _overtopping_runs(results)
     if ot_runs:
-        results["overtopping"] = ot_runs[0]
-    # irregular: kept per walls and dp; "irregular" (the section's text) is the finest repulsive-wall one
+        results["overtopping"] = ot_runs[0][1]
+    # irregular: kept per walls, kernel, absorber and dp; "irregular" is the finest repulsive-wall one
     if irr is not None:
         results[_irr_key(irr)] = irr
-    irr_runs = sorted((v for k, v in results.items()
-                       if k.startswith(tuple(f"irregular_{_walls_tag(b)}{_kernel_tag(kn)}{a[1]}{arr}dp"
-                                             for b in IRR_WALLS for kn in IRR_KERNELS
-                                             for a in IRR_ABSORBERS.values() for arr in ("", "array_")))),
-                      key=lambda r: (_walls(r) != "repulsive", _kernel(r) != "quadratic", r["dp"],
-                                     list(IRR_ABSORBERS).index(_absorber(r)), bool(r.get("array"))))
+    irr_runs = _wall_flume_runs(results)
     if irr_runs:
-        results["irregular"] = irr_runs[0]
+        results["irregular"] = irr_runs[0][1]
     if dens is not None:
         results["density"] = dens
     if irr_short is not None:
         results[_irr_short_key(irr_short)] = irr_short
-    short_runs = [v for k, v in results.items() if k.startswith("irregular_repeats_")]
     if still is not None:
         results[_still_key(still)] = still
-    still_runs = [v for k, v in results.items() if k.startswith("still_")]
-    store.parent.mkdir(parents=True, exist_ok=True)
-    store.write_text(json.dumps(results, indent=1, default=float))
-    lines = ["# Validation", "",
-             "Made by `make validate` (`python tools/validate.py`); the numbers below are read from",
-             "`docs/validation/results.json`, the figures are in `docs/validation/figures/`.", ""]
-    g = results.get("generation")
-    if g:
-        lines += ["## 1. Wave generation (flat flume, linear piston theory)", "",
-                  f"{g.get('length', 7.0):g} m flat flume, d = {D} m, target H = {H} m, T = {T} s, "
-                  f"{'absorbing' if g.get('control') == 'absorbing' else 'plain'} piston, dp = {g['dp']} m "
-                  f"(H/dp = {H / g['dp']:.0f}); gauge at x = 2 m, waves 3-6 (no reflection back at x = 2 m "
-                  "before the end of the window).", "",
-                  "| quantity | measured | target | error | criterion |", "|---|---|---|---|---|",
-                  f"| mean wave height | {g['H_mean']:.4f} m | {H} m | {100 * g['H_error']:+.1f} % | within 10 % |",
-                  f"| mean period | {g['T_mean']:.4f} s | {T} s | {100 * g['T_error']:+.2f} % | within 1 % |",
-                  "", f"Wave heights: {', '.join(f'{h:.4f}' for h in g['heights'])} m.", ""]
-    b = results.get("breakwater")
-    if b:
-        a, n = b["absorbing"], b["none"]
-        lines += ["## 2. Breakwater (Didier & Neves 2012)", "",
-                  f"`cases/breakwater.toml`, dp = {b['dp']} m, {b['tmax']} s of flume time; analysis window "
-                  f"{b['window'] or 'default'} s.  Paper: dp = 3.97 mm, 40 s.", "",
-                  "| quantity | with absorption | without | paper (with / without) |", "|---|---|---|---|",
-                  f"| reflection coefficient, Mansard & Funke | {a['Kr_MF']:.3f} | {n['Kr_MF']:.3f} | 0.47 / - |",
-                  f"| reflected / incident amplitude at the paddle | {a['Kr_paddle']:.3f} | {n['Kr_paddle']:.3f} | 0.42 / - |",
-                  f"| wave-height variation at x = 2 m | {a['height_variation_2m']:.4f} m | {n['height_variation_2m']:.4f} m | 0.004 / 0.023 m |",
-                  f"| mean wave height at x = 2 m | {a['H_mean_2m']:.4f} m | {n['H_mean_2m']:.4f} m | |",
-                  f"| wall force, mean per-wave peak | {a['force_mean_peak']:.0f} N/m | {n['force_mean_peak']:.0f} N/m | about 130 / 320 N/m |",
-                  f"| wall force, maximum | {a['force_max']:.0f} N/m | {n['force_max']:.0f} N/m | |",
-                  f"| mean paddle position (drift) | {a['paddle_mean_x']:.4f} m | {n['paddle_mean_x']:.4f} m | |",
-                  f"| mean free surface at the paddle gauge | {a['mean_eta_paddle']:.4f} m | {n['mean_eta_paddle']:.4f} m | 0.001 m |",
-                  "", "Figures: " + ", ".join(f"[{p.name}](validation/figures/{p.name})" for p in sorted(FIGS.glob("fig*.png"))),
-                  "", "Full analysis table: [breakwater_table.txt](validation/breakwater_table.txt).", ""]
-    if any(so_runs.values()):
-        lines += ["## 3. Second-order generation (Madsen 1971)", "",
-                  "A flat flume with a plain piston, first-order and second-order paddle motion. The second "
-                  "harmonic at each gauge is fitted to C Z_1(x)^2 + F e^{-i k_2 x} (bound part scaled by the "
-                  "measured first harmonic, `analysis.second_harmonics`); F is the free second harmonic. "
-                  "Criterion: with second-order generation |F| at least 3x smaller.  The correction ratio "
-                  "(F_2 - F_1) / (-F_1) says what the second-order stroke did: 1 + 0i would cancel the "
-                  "first-order paddle's free wave exactly.", ""]
-    for (name, control), runs in so_runs.items():
-        if not runs or control != "none":
+
+
+def _overtopping_runs(results: dict) -> list:
+    return sorted(((k, v) for k, v in results.items() if k.startswith("overtopping_dp")), key=lambda kv: kv[1]["dp"])
+
+
+def _wall_flume_runs(results: dict) -> list:
+    """(key, record) of the wall-flume records of `--only irregular`, the alias left out."""
+    prefixes = tuple(f"irregular_{_walls_tag(b)}{_kernel_tag(kn)}{a[1]}{arr}dp"
+                     for b in IRR_WALLS for kn in IRR_KERNELS for a in IRR_ABSORBERS.values() for arr in ("", "array_"))
+    return sorted(((k, v) for k, v in results.items() if k.startswith(prefixes)),
+                  key=lambda kv: (_walls(kv[1]) != "repulsive", _kernel(kv[1]) != "quadratic", kv[1]["dp"],
+                                  list(IRR_ABSORBERS).index(_absorber(kv[1])), bool(kv[1].get("array"))))
+
+
+# ---------------------------------------------------------------------------------------------
+# the report: docs/validation.md, a function of results.json (and of the repository's history,
+# which says whether a record's commit has the current code)
+
+@dataclass
+class _Section:
+    title: str
+    lines: list
+    summary: list          # (case, quantity, result, criterion or reference, met, record)
+    keys: list             # the results.json keys the section shows
+
+
+def _pct(v: float, digits: int = 1, sign: bool = False) -> str:
+    x = round(100 * v, digits) + 0.0           # no "-0.0"
+    return f"{x:+.{digits}f} %" if sign else f"{x:.{digits}f} %"
+
+
+def _mm(v: float, digits: int = 2) -> str:
+    return f"{1000 * v:.{digits}f}"
+
+
+def _yes(ok: bool) -> str:
+    return "yes" if ok else "**no**"
+
+
+def _wall_text(s) -> str:
+    if s is None or not isinstance(s, (int, float)) or not math.isfinite(s):
+        return "not recorded"
+    if s < 120:
+        return f"{s:.0f} s"
+    if s < 7200:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def _code_unchanged(commit: str) -> bool | None:
+    """Whether the code paths (pysph_driver.provenance.CODE_PATHS) are the same at commit as at
+    HEAD; None when git cannot tell (no repository, unknown commit)."""
+    if commit not in _CODE_UNCHANGED:
+        from pysph_driver.provenance import CODE_PATHS
+        try:
+            r = subprocess.run(["git", "-C", str(REPO), "diff", "--quiet", commit, "HEAD", "--", *CODE_PATHS],
+                               capture_output=True, timeout=60)
+            _CODE_UNCHANGED[commit] = {0: True, 1: False}.get(r.returncode)
+        except (OSError, subprocess.SubprocessError):
+            _CODE_UNCHANGED[commit] = None
+    return _CODE_UNCHANGED[commit]
+
+
+_CODE_UNCHANGED: dict = {}
+
+
+def reproduced(rec: dict) -> tuple[bool, str]:
+    """(whether the record was made by the current code, the report's sentence about it): it is
+    when its provenance names one commit, without uncommitted changes, whose code paths are
+    those of HEAD."""
+    p = rec.get("provenance") or {}
+    commit = str(p.get("commit", ""))
+    if not commit or commit == "not recorded":
+        return False, "No commit recorded: not re-run with the current code."
+    if "," in commit:
+        return False, "Made with several commits: not re-run with the current code."
+    if commit.endswith("+modified"):
+        return False, "Made with uncommitted changes to the code: not reproducible from a commit."
+    same = _code_unchanged(commit)
+    if same is None:
+        return False, "The commit is not in this repository's history: not checked against the current code."
+    if same:
+        return True, "Reproduced by the current code: the code is unchanged since that commit."
+    return False, "The code has changed since: not re-run with the current code."
+
+
+def _prov_line(key: str, rec: dict) -> str:
+    """One line: where the record comes from, and whether the current code made it."""
+    p = rec.get("provenance") or {}
+    threads = p.get("threads", "not recorded")
+    threads = ("threads not recorded" if threads in ("", "not recorded", None) else
+               f"{threads} thread{'' if str(threads) == '1' else 's'}")
+    cpu = p.get("cpu", "not recorded")
+    cpu = "CPU not recorded" if cpu in ("", "not recorded", None) else cpu
+    return (f"- `{key}`: commit {p.get('commit', 'not recorded')} ({p.get('date', 'date not recorded')}), {cpu}, "
+            f"{threads}, wall time {_wall_text(p.get('wall_s'))}; `{p.get('command', 'command not recorded')}`. "
+            f"{reproduced(rec)[1]}")
+
+
+def _provenance_block(results: dict, keys: list) -> list:
+    shown = [k for k in keys if k in results]
+    head = "Provenance:" if len(shown) == 1 else "Provenance, one line per record in the order of the tables:"
+    return [head, "", *(_prov_line(k, results[k]) for k in shown), ""]
+
+
+def _fig(name: str, label: str | None = None) -> str:
+    return f"[{label or name}]({REPORT.stem}/figures/{name})"
+
+
+def _sec_dam_break(res: dict) -> _Section | None:
+    r = res.get("dam_break")
+    if not r:
+        return None
+    tol = r["tolerance"]
+    lines = [f"SPHysics v2.2's 2-D Case1 deck run as written (`{r['deck']}`): a water column 0.96 m wide and "
+             f"2 m high released at the left wall of a 4 m box; dp = {r['dp']:g} m ({r['n_fluid']:,} fluid particles), "
+             "the deck's own options (Wendland kernel, artificial viscosity alpha = 0.3, dynamic boundary "
+             "particles, MLS density filter every 30 steps, predictor-corrector), to "
+             f"t = {r['tmax']:g} s. At each output time (every 0.02 s) the surge front (largest x of the fluid) "
+             "and the water column at the left wall (largest z of the fluid within 0.1 m of it) are compared "
+             f"with the same quantities of SPHysics's own run of the deck (`{r['reference']}`). Criterion: "
+             f"within {100 * tol:g} % of SPHysics at the times below (the front reaches the right wall at "
+             "about 0.75 s).", "",
+             "Command: `python tools/validate.py --only dam_break`.", "",
+             "| t (s) | quantity | ours (m) | SPHysics v2.2 (m) | difference | within 5 % |", "|---|---|---|---|---|---|"]
+    for c in r["checks"]:
+        lines.append(f"| {c['t']:.2f} | {'surge front' if c['quantity'] == 'front' else 'column at the left wall'} | "
+                     f"{c['ours']:.3f} | {c['sphysics']:.3f} | {_pct(c['relative'], 2, True)} | {_yes(c['met'])} |")
+    rel_front = [abs(a / b - 1) for a, b in zip(r["front"], r["front_sphysics"])]
+    t_worst = r["times"][int(np.argmax(rel_front))]
+    lines += ["", f"Over all {len(r['times'])} output times the largest difference is "
+              f"{_pct(r['max_relative_front'], 2)} for the front (at t = {t_worst:.2f} s"
+              f"{', with the front at the right wall' if r['front_sphysics'][int(np.argmax(rel_front))] > 3.9 else ''}) "
+              f"and {_pct(r['max_relative_column'], 2)} for the column. Figure: {_fig('dam_break_case1.png')}.", ""]
+    met = all(c["met"] for c in r["checks"])
+    worst = max(abs(c["relative"]) for c in r["checks"])
+    return _Section("Dam break (SPHysics v2.2 Case1)", lines + _provenance_block(res, ["dam_break"]),
+                    [("Dam break, SPHysics Case1", "surge front and column at the left wall",
+                      f"largest difference {_pct(worst, 2)}", f"within {100 * tol:g} % of SPHysics v2.2", met, r)],
+                    ["dam_break"])
+
+
+def _sec_generation(res: dict) -> _Section | None:
+    g = res.get("generation")
+    if not g:
+        return None
+    h_ok, t_ok = abs(g["H_error"]) <= 0.10, abs(g["T_error"]) <= 0.01
+    lines = [f"A flat flume {g.get('length', 8.0):g} m long, d = {D} m, piston paddle, target H = {H} m, T = {T} s "
+             f"(linear piston theory), dp = {g['dp']:g} m (H/dp = {H / g['dp']:.0f}). The paddle absorbs, as in "
+             "the flume's cases: with nothing reflected, its correction makes up for the wave the piston fails "
+             "to make. Gauge at x = 2 m; waves 3-6, counted from the first one higher than H/10, pass it before "
+             f"the front reflected at the end wall is back ({g.get('t_end', GEN_T_END):g} s run).", "",
+             "Command: `python tools/validate.py --only generation`.", "",
+             "| quantity | result | target | error | criterion | met |", "|---|---|---|---|---|---|",
+             f"| mean wave height | {g['H_mean']:.4f} m | {H} m | {_pct(g['H_error'], 1, True)} | within 10 % | {_yes(h_ok)} |",
+             f"| mean period | {g['T_mean']:.4f} s | {T} s | {_pct(g['T_error'], 2, True)} | within 1 % | {_yes(t_ok)} |",
+             "", f"Wave heights {', '.join(f'{h:.4f}' for h in g['heights'])} m. The rest of the height is lost "
+             "along the flume to the repulsive walls' damping ([damping.md](validation/damping.md)); the coarse "
+             "version at dp = H/5 is a unit test (tests/test_flume_waves.py, gauge at x = 0.6 m).", ""]
+    return _Section("Wave generation (flat flume, linear piston theory)", lines + _provenance_block(res, ["generation"]),
+                    [("Wave generation", "mean height, waves 3-6 at x = 2 m", _pct(g["H_error"], 1, True),
+                      "within 10 % of H", h_ok, g),
+                     ("Wave generation", "mean period", _pct(g["T_error"], 2, True), "within 1 % of T", t_ok, g)],
+                    ["generation"])
+
+
+BREAKWATER_FIGURES = ("fig4_paddle_eta.png", "fig5_paddle_position.png", "fig6_fig7_gauges.png", "fig8_wall_force.png",
+                      "fig9_snapshots_pressure.png", "fig9_snapshots_velocity.png", "fig9_snapshots_pressure_B.png",
+                      "fig9_snapshots_velocity_B.png", "fig10_gauge_with_without_absorption.png",
+                      "fig11_force_with_without_absorption.png")
+
+
+def _sec_breakwater(res: dict) -> _Section | None:
+    b = res.get("breakwater")
+    if not b:
+        return None
+    a, n = b["absorbing"], b["none"]
+    w = b.get("window") or ("default",)
+    lines = ["`cases/breakwater.toml`, after Didier & Neves (2012): regular waves H = 0.10 m, T = 1.3 s in "
+             "d = 0.266 m over a 1:3 berm to an impermeable vertical wall at x = 4.36 m; quadratic kernel, "
+             "laminar + SPS viscosity, repulsive walls, Shepard filter near the structure only. "
+             f"dp = {b['dp']:g} m for {b['tmax']:g} s, once with the absorbing paddle and once with a plain "
+             f"piston; analysis window {'-'.join(f'{v:g}' for v in w)} s. The paper: dp = 3.97 mm, 40 s. "
+             "Kr is Mansard & Funke's on the gauges in front of the structure; the force is the horizontal "
+             "force per metre of wall.", "",
+             f"Command: `python tools/validate.py --only breakwater --dp {b['dp']:g} --tmax {b['tmax']:g}`.", "",
+             "| quantity | with absorption | without | Didier & Neves (with / without) |", "|---|---|---|---|",
+             f"| reflection coefficient, Mansard & Funke | {a['Kr_MF']:.3f} | {n['Kr_MF']:.3f} | 0.47 / - |",
+             f"| reflected / incident amplitude at the paddle | {a['Kr_paddle']:.3f} | {n['Kr_paddle']:.3f} | 0.42 / - |",
+             f"| wave-height variation at x = 2 m | {a['height_variation_2m']:.4f} m | {n['height_variation_2m']:.4f} m "
+             "| 0.004 / 0.023 m |",
+             f"| mean wave height at x = 2 m | {a['H_mean_2m']:.4f} m | {n['H_mean_2m']:.4f} m | |",
+             f"| wall force, mean per-wave peak | {a['force_mean_peak']:.0f} N/m | {n['force_mean_peak']:.0f} N/m "
+             "| about 130 / 320 N/m |",
+             f"| wall force, maximum | {a['force_max']:.0f} N/m | {n['force_max']:.0f} N/m | |",
+             f"| mean paddle position (drift) | {1000 * a['paddle_mean_x']:+.1f} mm | {1000 * n['paddle_mean_x']:+.1f} mm | |",
+             f"| mean free surface at the paddle gauge | {a['mean_eta_paddle']:.4f} m | {n['mean_eta_paddle']:.4f} m "
+             "| 0.001 m |", "",
+             "With absorption the wall force is close to the paper's. Without it the build-up in front of the "
+             f"wall is much smaller than the paper's ({n['force_mean_peak']:.0f} against about 320 N/m): at this "
+             "dp the flume damps the re-reflected waves on their extra trips along it. The absorbing paddle "
+             f"drifts by {1000 * a['paddle_mean_x']:+.0f} mm on average (no drift correction, as in the paper; "
+             "`paddle.drift_correction` pulls it back). The paper's dp (about 70,000 particles) has not been run.", "",
+             "Figures (numbered as the paper's): " + ", ".join(_fig(f) for f in BREAKWATER_FIGURES) + ". Full "
+             "analysis table: [breakwater_table.txt](validation/breakwater_table.txt).", ""]
+    return _Section("Breakwater (Didier & Neves 2012)", lines + _provenance_block(res, ["breakwater"]),
+                    [("Breakwater", "Kr (Mansard & Funke), with absorption", f"{a['Kr_MF']:.3f}", "paper: 0.47", None, b),
+                     ("Breakwater", "wall force, mean peak, with / without absorption",
+                      f"{a['force_mean_peak']:.0f} / {n['force_mean_peak']:.0f} N/m", "paper: about 130 / 320 N/m", None, b),
+                     ("Breakwater", "wave-height variation at 2 m, with / without",
+                      f"{a['height_variation_2m']:.4f} / {n['height_variation_2m']:.4f} m", "paper: 0.004 / 0.023 m", None, b)],
+                    ["breakwater"])
+
+
+def _so_keys(res: dict) -> list:
+    keys = [k for k in res if k.startswith("second_order")]
+    order = {SO_CASES[c].key_prefix: i for i, c in enumerate(SO_CASES)}
+    return sorted(keys, key=lambda k: (order.get(so_prefix(res[k]["case"], "none"), 9), res[k]["control"] != "none",
+                                       res[k]["dp"]))
+
+
+def _sec_second_order(res: dict) -> _Section | None:
+    keys = _so_keys(res)
+    if not keys:
+        return None
+    lines = ["A flat flume with a piston, driven once with first-order and once with second-order (Madsen 1971) "
+             "motion. The second harmonic along a line of gauges is fitted to C Z_1(x)^2 + F e^{-i k_2 x} (the "
+             "bound part scaled by the measured first harmonic, `analysis.second_harmonics`); F is the free "
+             "second harmonic, the spurious wave second-order generation is to remove. The window starts when "
+             "the free wave has passed the last gauge and ends before the end wall's reflection is back. "
+             "**Criterion: |F| at least 3 times smaller with second-order generation.** The correction ratio "
+             "(F_2 - F_1)/(-F_1) is what the second-order stroke changed as a share of the free wave it had to "
+             "cancel (1 + 0i: exact). The two waves have the same Ursell number, inside Madsen's range:", ""]
+    for name in SO_CASES:
+        s = next((res[k] for k in keys if res[k]["case"] == name), None)
+        if s:
+            lines.append(f"- `{name}`: H = {s['height']:g} m, T = {s['period']:g} s, H/d = {s['height'] / D:.2f}, "
+                         f"H/L = {s['steepness']:.3f}, Ursell {s['ursell']:.1f} (limit {s['ursell_limit']:.1f}); "
+                         f"{s['length']:g} m flume, {len(s['gauges'])} gauges over {s['gauges'][0]:g}-{s['gauges'][-1]:g} m "
+                         f"(beat length {s['beat_length']:.2f} m), window {s['window'][0]:g}-{s['window'][1]:g} s; "
+                         f"free wave of a first-order piston by the theory {_mm(s['free_theory'])} mm.")
+    lines += ["", "Command: `python tools/validate.py --only second_order --so-dp DP --so-case CASE "
+              "[--so-control absorbing]`.", "",
+              "| case | paddle | dp (m) | free F, first-order (mm) | free F, second-order (mm) | ratio | at least 3 "
+              "| correction ratio | model misfit | figure |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for k in keys:
+        s = res[k]
+        c = s["correction_ratio"]
+        lines.append(f"| {s['case']} | {'plain piston' if s['control'] == 'none' else 'absorbing'} | {s['dp']:g} | "
+                     f"{_mm(s['first']['free_amplitude'])} | {_mm(s['second']['free_amplitude'])} | "
+                     f"**{s['free_ratio']:.1f}** | {_yes(s['free_ratio'] >= 3)} | {c[0]:.2f} {c[1]:+.2f}i | "
+                     f"{100 * s['first']['residual']:.0f} / {100 * s['second']['residual']:.0f} % | "
+                     f"{_fig(so_figure(s), 'figure')} |")
+    steep = next((res[k] for k in keys if res[k]["case"] == "steep" and res[k]["control"] == "none"), None)
+    if steep:
+        f1 = steep["first"]
+        lines += ["", "The mild wave meets the criterion at both dp, and better with the absorbing paddle, whose "
+                  "target then holds the Stokes bound harmonic. The steep wave (H/L = "
+                  f"{steep['steepness']:.3f}) does not: its fitted bound harmonic is "
+                  f"{_pct(f1['bound_amplitude'] / f1['stokes_bound_amplitude'] - 1)} above Stokes' second-order value "
+                  f"and the two-wave model misses {100 * f1['residual']:.0f} % of its second harmonic, so the wave is "
+                  "beyond a second-order theory; the case loader warns when second-order generation is asked "
+                  "for above H/L = 0.04."]
+    lines.append("")
+    summary = []
+    for name in SO_CASES:
+        s = next((res[k] for k in keys if res[k]["case"] == name and res[k]["control"] == "none"), None)
+        if s:
+            summary.append((f"Second-order generation, {name} wave", f"free second harmonic, first / second order, "
+                            f"dp {s['dp']:g} m", f"{s['free_ratio']:.1f}", "at least 3", s["free_ratio"] >= 3, s))
+    return _Section("Second-order generation (Madsen 1971)", lines + _provenance_block(res, keys), summary, keys)
+
+
+IRR_RECOMMENDED = "irregular_repeats_cubic_gauges4_5to20dp_calibrated_measured_dp0.0085"
+IRR_BASELINE = "irregular_dp0.01"               # the wall flume with the case's paddle, quadratic kernel
+
+
+def _irr_config(r: dict) -> str:
+    """A whole-repeat-period or still-water record's configuration in words."""
+    absorber = IRR_ABSORBERS[r["absorber"]][3] or "long-wave gain"
+    g, n = r.get("gauge_offset", IRR_GAUGE), r.get("gauge_count", 1)
+    gauges = f"{n} gauges {g:g}-{_strip_end(g, n):g} dp" if n > 1 else f"gauge {g:g} dp"
+    return f"{r['kernel']}, {absorber}, {gauges}"
+
+
+def _sec_irregular(res: dict) -> _Section | None:
+    wall = _wall_flume_runs(res)
+    short = [k for k in res if k.startswith("irregular_repeats_")]
+    still = [k for k in res if k.startswith("still_")]
+    if not (wall or short or still):
+        return None
+    short.sort(key=lambda k: (k != IRR_RECOMMENDED, abs(res[k]["hs"] - IRR_HS) > 1e-9, res[k]["dp"],
+                              res[k]["ratio"]))
+    w = irregular_windows()
+    lines = [f"An {IRR_LENGTH:g} m flat flume closed by a vertical wall, d = {D} m; a JONSWAP sea (gamma 3.3, seed 1) "
+             f"of Hs = {IRR_HS} m (Hs/d = {IRR_HS / D:.2f}) and Tp = {IRR_TP} s made of the harmonics of a repeat "
+             "period, so that a window of whole repeat periods holds every component, and the peak, on a Fourier "
+             "bin. Mansard & Funke separate the wave leaving the paddle from the wave arriving at it, on gauges at "
+             f"{', '.join(f'{v:g}' for v in IRR_SEP)} m (generation, 0.5-3 fp) or on {len(IRR_ARRAY)} gauges every "
+             "0.025 m over 0.6-1.05 m (absorption, 0.5-1.5 fp: above 1.5 fp the bound second harmonics, which "
+             "travel with their primaries, outweigh the free waves and a linear separation cannot place them).",
+             "",
+             "- **Generation**: the incident Hm0 and Tp over one repeat period after the ramp, before the wall's "
+             "reflection is back, against the target signal. Criteria: Hm0 within 10 %, Tp within 5 %. "
+             "*Calibrated*: with the wave maker's gains (`wave.gains`, `pysph-driver calibrate`) made from an "
+             "uncalibrated run, as a laboratory calibrates its wave maker.",
+             "- **Absorption**: after the target stops and the generated waves have passed the gauges, every wave "
+             "leaving the paddle is its reflection of what the wall sent back. Criterion: leaving / arriving Hm0 "
+             "below 10 %. A plain piston, which reflects everything, is the control.", ""]
+    summary, keys = [], []
+    rec = res.get(IRR_RECOMMENDED)
+    base = res.get(IRR_BASELINE)
+    # generation
+    lines += ["### Generation", "", "| configuration | dp (m) | Hm0 error | Tp error | met |", "|---|---|---|---|---|"]
+    if rec and "generation" in rec:
+        g = rec["generation"]
+        ok = abs(g["Hm0_error"]) <= 0.10 and abs(g["Tp_error"]) <= 0.05
+        lines.append(f"| **recommended**: {_irr_config(rec)}, calibrated | {rec['dp']:g} | "
+                     f"{_pct(g['Hm0_error'], 1, True)} | {_pct(g['Tp_error'], 1, True)} | {_yes(ok)} |")
+        summary.append(("Irregular waves, generation", "incident Hm0 / Tp, recommended set-up, calibrated",
+                        f"{_pct(g['Hm0_error'], 1, True)} / {_pct(g['Tp_error'], 1, True)}", "within 10 % / 5 %", ok, rec))
+    for k, r in wall:
+        if _absorber(r) != "long_wave" or _walls(r) != "repulsive" or _kernel(r) != "quadratic":
             continue
-        s = runs[0]
-        f1, f2 = s["first"], s["second"]
-        Hs, Ts = s["height"], s["period"]
-        title = {"steep": "The breakwater wave", "mild": "A wave of half that steepness"}.get(name, name)
-        lines += [f"### 3.{list(SO_CASES).index(name) + 1}. {title} (`{name}`)", "",
-                  f"{s['length']:g} m flume, d = {D} m, H = {Hs} m, T = {Ts} s: Ursell number "
-                  f"{s['ursell']:.1f} (Madsen's range < {s['ursell_limit']:.1f}), H/d = {Hs / D:.2f}, "
-                  f"H/L = {s['steepness']:.3f}; dp = {s['dp']:g} m; "
-                  f"{len(s['gauges'])} gauges from {s['gauges'][0]:g} to {s['gauges'][-1]:g} m "
-                  f"(beat length {s['beat_length']:.2f} m), window "
-                  f"{s['window'][0]:g}-{s['window'][1]:g} s, before any reflection is back.  Madsen's "
-                  f"second-harmonic paddle amplitude a_2 = {1000 * s['madsen_a2']:.2f} mm; Stokes bound "
-                  f"harmonic of the target {1000 * s['stokes_eta2']:.1f} mm; free wave of a first-order "
-                  f"piston by the theory {1000 * s['free_theory']:.2f} mm.", "",
-                  "| quantity | first-order paddle | second-order paddle |", "|---|---|---|",
-                  f"| free second harmonic F | {1000 * f1['free_amplitude']:.2f} mm | {1000 * f2['free_amplitude']:.2f} mm |",
-                  f"| bound second harmonic (fit) | {1000 * f1['bound_amplitude']:.2f} mm | {1000 * f2['bound_amplitude']:.2f} mm |",
-                  f"| Stokes bound harmonic for the measured first harmonic | {1000 * f1['stokes_bound_amplitude']:.2f} mm | {1000 * f2['stokes_bound_amplitude']:.2f} mm |",
-                  f"| second harmonic along the gauges, min-max | {1000 * f1['second_min']:.1f}-{1000 * f1['second_max']:.1f} mm | {1000 * f2['second_min']:.1f}-{1000 * f2['second_max']:.1f} mm |",
-                  f"| mean first harmonic | {1000 * f1['first_harmonic_mean']:.1f} mm | {1000 * f2['first_harmonic_mean']:.1f} mm |",
-                  f"| misfit of the two-wave model (rms, of rms second harmonic) | {100 * f1['residual']:.0f} % | {100 * f2['residual']:.0f} % |",
-                  "", f"**Free second harmonic, first-order / second-order paddle: {s['free_ratio']:.1f}** "
-                  f"(criterion: at least 3: {'met' if s['free_ratio'] >= 3 else 'not met'}); correction ratio "
-                  f"{s['correction_ratio'][0]:.2f} {s['correction_ratio'][1]:+.2f}i.  "
-                  f"Figure: [{so_figure(s)}](validation/figures/{so_figure(s)}).", ""]
-        for c in runs[1:]:
-            lines += [f"The same pair at dp = {c['dp']:g} m: free second harmonic "
-                      f"{1000 * c['first']['free_amplitude']:.2f} mm (first order) and "
-                      f"{1000 * c['second']['free_amplitude']:.2f} mm (second order), factor "
-                      f"**{c['free_ratio']:.1f}**, correction ratio {c['correction_ratio'][0]:.2f} "
-                      f"{c['correction_ratio'][1]:+.2f}i; model misfit {100 * c['first']['residual']:.0f} % / "
-                      f"{100 * c['second']['residual']:.0f} %.  Figure: [{so_figure(c)}](validation/figures/{so_figure(c)}).", ""]
-        for c in so_runs[(name, "absorbing")]:
-            lines += [f"With the absorbing paddle (the flume's own set-up; with second-order generation its "
-                      f"target holds the Stokes bound harmonic), dp = {c['dp']:g} m: free second harmonic "
-                      f"{1000 * c['first']['free_amplitude']:.2f} mm (first order) and "
-                      f"{1000 * c['second']['free_amplitude']:.2f} mm (second order), factor "
-                      f"**{c['free_ratio']:.1f}**, correction ratio {c['correction_ratio'][0]:.2f} "
-                      f"{c['correction_ratio'][1]:+.2f}i; model misfit {100 * c['first']['residual']:.0f} % / "
-                      f"{100 * c['second']['residual']:.0f} %.  Figure: [{so_figure(c)}](validation/figures/{so_figure(c)}).", ""]
-    o = results.get("overtopping")
-    if o:
-        n_win = sum(1 for t0 in o["event_start"] if o["window"][0] <= t0 < o["window"][1])
-        lines += ["## 4. Overtopping of a low-crested caisson", "",
-                  f"`cases/overtopping.toml`: caisson crest 0.2 m wide, Rc = {o['rc']:.3f} m above the still "
-                  f"water (d = {D} m), H = {H} m, T = {T} s, absorbing paddle, dp = {o['dp']:g} m; the "
-                  "basin behind the caisson starts dry.  The gauge on the middle of the crest integrates its "
-                  "discharge every step; the bookkeeping is the fluid volume found behind the gauge line.", "",
-                  "| event start (s) | gauge (m^3/m) | bookkeeping (m^3/m) | difference (particle volumes dp^2) |",
-                  "|---|---|---|---|"]
-        for t0, vg, vb, d in zip(o["event_start"], o["event_volume"], o["event_bookkeeping"], o["mismatch_particles"]):
-            lines.append(f"| {t0:.2f} | {vg:.5f} | {vb:.5f} | {d:+.2f} |")
-        lines += ["", f"{o['n_events']} events; largest difference per event **{o['max_abs_mismatch_particles']:.2f} "
-                  f"particle volumes** (criterion: at most 1 per wave); over the whole run the gauge counts "
-                  f"{o['total_volume']:.5f} m^3/m against {o['total_bookkeeping']:.5f} m^3/m "
-                  f"({o['total_mismatch_particles']:+.2f} particle volumes).", "",
-                  f"Mean discharge over {o['window'][0]:g}-{o['window'][1]:g} s ({n_win} events): "
-                  f"**{1000 * o['q_mean']:.3f} l/s/m**.  Incident height from the separation gauges "
-                  f"(Mansard & Funke): {o['H_incident']:.4f} m (target {H} m).", "",
-                  "| EurOtop 2018 | with the measured incident H | +-1 sigma | with the target H | +-1 sigma |",
-                  "|---|---|---|---|---|"]
-        for eq in ("7.1", "7.5"):
-            e, t = o["eurotop"][eq], o["eurotop_target"][eq]
-            lines.append(f"| Eq. {eq}: {e['description']} | {1000 * e['q']:.3f} l/s/m | "
-                         f"{1000 * e['q_low']:.3f}-{1000 * e['q_high']:.3f} | {1000 * t['q']:.3f} l/s/m | "
-                         f"{1000 * t['q_low']:.3f}-{1000 * t['q_high']:.3f} |")
-        lines += ["", "The formulas are for irregular waves (Hm0, mean over a storm); here a regular wave "
-                  "of height H stands for Hm0, so the comparison is indicative.  h/Hm0 = "
-                  f"{D / H:.2f} is below the 4 of Eq. 7.1; h^2/(Hm0 L_m-1,0) = "
-                  f"{D ** 2 / (H * 9.81 * T ** 2 / (2 * math.pi)):.2f} > 0.23 puts the wave in Eq. 7.5's "
-                  "non-impulsive range.", ""]
-        if len(ot_runs) > 1:
-            lines += ["The same case at each resolution run (mean discharge over the same window; the "
-                      "freeboard in particle spacings):", "",
-                      "| dp (m) | Rc / dp | events | largest difference per event (particle volumes) "
-                      "| mean discharge (l/s/m) | incident H (m) |", "|---|---|---|---|---|---|"]
-            for c in ot_runs:
-                lines.append(f"| {c['dp']:g} | {c['rc'] / c['dp']:.1f} | {c['n_events']} | "
-                             f"{c['max_abs_mismatch_particles']:.2f} | {1000 * c['q_mean']:.2f} | "
-                             f"{c['H_incident']:.4f} |")
+        for label, g in (("uncalibrated", r["generation"]), ("calibrated", r.get("generation_calibrated"))):
+            if g:
+                ok = abs(g["Hm0_error"]) <= 0.10 and abs(g["Tp_error"]) <= 0.05
+                lines.append(f"| quadratic kernel, the case's paddle, {label} | {r['dp']:g} | "
+                             f"{_pct(g['Hm0_error'], 1, True)} | {_pct(g['Tp_error'], 1, True)} | {_yes(ok)} |")
+        keys.append(k)
+    if base:
+        g = base["generation"]
+        summary.append(("Irregular waves, generation", f"incident Hm0, quadratic kernel, uncalibrated, dp {base['dp']:g} m",
+                        _pct(g["Hm0_error"], 1, True), "within 10 %", abs(g["Hm0_error"]) <= 0.10, base))
+    lines += ["", "Uncalibrated, the flume loses 11-20 % of Hm0 between the paddle and the gauges, more for the "
+              "shorter components (the damping of [damping.md](validation/damping.md)); the calibration takes it "
+              "out. Tp is on the target's bin in every run. "
+              + (f"Figure (spectra and windows of `{IRR_BASELINE}`): {_fig(IRR_BASELINE + '.png')}."
+                 if base else ""), ""]
+    # absorption over whole repeat periods
+    if short:
+        lin = res[short[0]]["linear_flume_perfect_absorber"]
+        lines += ["### Absorption over whole repeat periods", "",
+                  f"Repeat period {IRR_SHORT['repeat']:g} s (5 Tp), target stopped at {IRR_SHORT['stop']:g} s; the "
+                  f"separation over one repeat period starting every 0.1 s from {IRR_SHORT['starts'][0]:g} to "
+                  f"{IRR_SHORT['starts'][-1]:g} s, the leaving and arriving Hm0 pooled over the "
+                  f"{len(IRR_SHORT['starts'])} windows. On a linear flume with a perfect absorber this measure reads "
+                  + " / ".join(_pct(lin[d]) for d in ("0", "0.1", "0.2")) + " (damping 0 / 0.1 / 0.2 per metre at fp; "
+                  "`tools/irregular_synthetic.py`). Generation over one repeat period from "
+                  f"{_short_generation_window()[0]:g} s. The recommended set-up is the cubic-spline kernel (its waves "
+                  "follow linear dispersion, docs/methods.md section 2), the absorber's dispersive gain fitted to the "
+                  "measured paddle (`pysph-driver paddle-response`, then `paddle.absorber_response`), a strip of 4 "
+                  "absorption gauges, and the wave maker calibrated once.", "",
+                  "Command: `python tools/validate.py --only irregular_absorption --irr-dp DP --irr-kernel cubic "
+                  "--irr-absorber ABSORBER [--irr-gauge-count N] [--irr-calibrated]` (the lines below give each one's).", "",
+                  "| configuration | dp (m) | Hs (m) | calibrated | Hm0 arriving, leaving (mm) | leaving / arriving "
+                  "| below 10 % | generation Hm0 / Tp error |", "|---|---|---|---|---|---|---|---|"]
+        for k in short:
+            r = res[k]
+            g = r.get("generation")
+            gen = (f"{_pct(g['Hm0_error'], 1, True)} / {_pct(g['Tp_error'], 1, True)}" if g else "not measured")
+            name = f"**{_irr_config(r)}**" if k == IRR_RECOMMENDED else _irr_config(r)
+            lines.append(f"| {name} | {r['dp']:g} | {r['hs']:g} | {'yes' if r.get('calibrated') else 'no'} | "
+                         f"{_mm(r['Hm0_towards_paddle'])}, {_mm(r['Hm0_from_paddle'])} | **{_pct(r['ratio'])}** | "
+                         f"{_yes(r['ratio'] < 0.10)} | {gen} |")
+        if rec:
+            summary.append(("Irregular waves, absorption", "leaving / arriving Hm0, recommended set-up",
+                            _pct(rec["ratio"]), "below 10 %", rec["ratio"] < 0.10, rec))
+        plain = res.get("irregular_repeats_cubic_delay_dp0.01")
+        if plain:
+            summary.append(("Irregular waves, absorption", "the same, plain set-up: one gauge at 5 dp, uncalibrated, dp 0.01 m",
+                            _pct(plain["ratio"]), "below 10 %", plain["ratio"] < 0.10, plain))
+        small = [res[k] for k in short if abs(res[k]["hs"] - IRR_HS) > 1e-9]
+        lines += [""]
+        if rec and "per_frequency" in rec:
+            pf = rec["per_frequency"]
+            lines.append("Per Fourier bin, leaving / arriving for the recommended set-up: "
+                         + ", ".join(f"{100 * a / b:.0f} % ({f:.2f} Hz)" for f, a, b in
+                                     zip(pf["f"], pf["leaving"], pf["arriving"]))
+                         + "; the lowest bin carries little energy.")
             lines.append("")
-    r = results.get("irregular")
-    if r:
-        lines += ["## 5. Irregular waves (JONSWAP)", "",
-                  f"Target Hs = {r['hs']} m, Tp = {r['tp']} s, gamma 3.3, seed 1, d = {D} m: the "
-                  f"{len(r['generation']['f_target'])} harmonics of the repeat period T_R = {r['repeat_period']:g} s "
-                  f"(15 Tp) in 0.5-3 fp, so that one repeat period is a record with every component, and "
-                  f"the peak, on a Fourier bin. One flume, {r['length']:g} m long, flat, closed by a vertical "
-                  f"wall; Mansard & Funke on gauges at {', '.join(f'{v:g}' for v in r['gauges'])} m, band "
-                  f"0.5-3 fp. The windows follow from the group velocities (`irregular_windows()` in "
-                  f"tools/validate.py).", "",
-                  "- **Generation**, absorbing paddle: the incident spectrum over one repeat period, "
-                  f"{r['generation']['window'][0]:g}-{r['generation']['window'][1]:g} s (the ramp is over and "
-                  "the slowest component, 3/Tp, has passed the gauges). The wall's reflection is separated "
-                  "out, and the absorbing paddle sends little of it back.",
-                  f"- **Absorption**: the target stops at {r['absorption']['stop_time']:g} s (tanh ramp-down "
-                  f"over 2 Tp). Over {r['absorption']['window'][0]:g}-{r['absorption']['window'][1]:g} s the "
-                  "components up to 2/Tp generated before have passed the gauges and the wall's reflection "
-                  "of them is arriving for the first time: every wave moving away from the paddle is its "
-                  "reflection. The reflected Hm0 is that Hm0 over the Hm0 arriving; the plain piston is "
-                  "the control (a fixed wall reflects all). It is given over the band above and over the "
-                  f"first-order band {IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp: the separation is "
-                  "linear, and above 1.5 fp the bound second harmonics, which travel with their primaries, "
-                  "outweigh the free waves (the band was fixed before the dp = 0.01 m gauge-delay run; "
-                  "the records before it were not analysed over it).", "",
-                  "| walls | dp (m) | Hm0 incident (m) | error (within 10 %) | Tp incident (s) | error (within 5 %) | "
-                  "Hm0 of the wall's reflection (m) | reflected / arriving Hm0, absorbing paddle, 0.5-3 fp | "
-                  f"the same over {IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp (below 10 %) | "
-                  "plain piston, 0.5-3 fp | mean paddle position (absorbing, plain) (mm) |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|"]
-        for c in irr_runs:
-            g, a = c["generation"], c["absorption"]
-            none = a.get("none")
-            first = a["absorbing"].get("ratio_first_order")
-            arr = a["absorbing"].get("ratio_first_order_array")
-            walls = _walls(c) + (f", {_kernel(c)} kernel" if _kernel(c) != "quadratic" else "") \
-                + (f", {IRR_ABSORBERS[_absorber(c)][3]}" if _absorber(c) != "long_wave" else "") \
-                + (f", {len(a['absorbing']['array_gauges'])}-gauge array" if arr is not None else "")
-            lines.append(f"| {walls} | {c['dp']:g} | {g['Hm0_incident']:.4f} | {100 * g['Hm0_error']:+.1f} % | "
-                         f"{g['Tp_incident']:.3f} | {100 * g['Tp_error']:+.1f} % | {g['Hm0_reflected']:.4f} | "
-                         f"{100 * a['absorbing']['ratio']:.1f} % | "
-                         + (f"{100 * first:.1f} % | " if first is not None and arr is None else
-                            f"{100 * arr:.1f} % ({len(a['absorbing']['array_gauges'])} gauges; 3 gauges: "
-                            f"{100 * first:.1f} %) | " if arr is not None else "not recorded | ")
-                         + (f"{100 * none['ratio']:.1f} % | " if none else "not run | ")
-                         + f"{1000 * a['absorbing']['paddle_mean_x']:+.1f}, "
-                         + (f"{1000 * none['paddle_mean_x']:+.1f} |" if none else "- |"))
-            k = c.get("generation_calibrated")
-            if k:
-                lines.append(f"| {walls} | {c['dp']:g}, calibrated | {k['Hm0_incident']:.4f} | {100 * k['Hm0_error']:+.1f} % | "
-                             f"{k['Tp_incident']:.3f} | {100 * k['Tp_error']:+.1f} % | {k['Hm0_reflected']:.4f} | "
-                             "| | | |")
-        g, a = r["generation"], r["absorption"]
-        lines += ["", f"At dp = {r['dp']:g} m the target signal over the window has Hm0 "
-                  f"{g['Hm0_target_record']:.4f} m and Tp {g['Tp_target_record']:.3f} s (the discretised "
-                  f"spectrum's peak: {g['Tp_target_discrete']:.3f} s). The Hm0 arriving at the paddle in the "
-                  f"absorption window is {a['absorbing']['Hm0_towards_paddle']:.4f} m (absorbing)"
-                  + (f" and {a['none']['Hm0_towards_paddle']:.4f} m (plain piston)." if "none" in a else "."),
-                  "", "*Calibrated*: the generation run again with the flume's calibration "
-                  "(`wave.gains`, made by `pysph-driver calibrate` from the uncalibrated absorbing run at the "
-                  "same dp over the same window: each component's target over measured incident amplitude, "
-                  "where it holds at least 1 % of the peak's energy), as a laboratory calibrates its wave "
-                  "maker; `--irr-calibrated`.", ""]
-        lines += ["Figures: " + ", ".join(f"[{_irr_key(c)}.png](validation/figures/{_irr_key(c)}.png)"
-                                          for c in irr_runs if (FIGS / f"{_irr_key(c)}.png").exists()), ""]
-    if short_runs:
-        lines += ["### The absorption over whole repeat periods", "",
-                  f"The same wall flume and Tp (Hs as in the table); repeat period {IRR_SHORT['repeat']:g} s (5 Tp), target "
-                  f"stopped at {IRR_SHORT['stop']:g} s; Mansard & Funke on the 20-gauge array over one repeat "
-                  f"period starting every 0.1 s from {IRR_SHORT['starts'][0]:g} to {IRR_SHORT['starts'][-1]:g} s, "
-                  f"{IRR_FIRST_ORDER[0]:g}-{IRR_FIRST_ORDER[1]:g} fp, leaving and arriving Hm0 pooled over the "
-                  "windows (`python tools/validate.py --only irregular_absorption`). Beside it, the same measure "
-                  "on the linear flume of tools/irregular_synthetic.py with a perfect absorber (delta: its "
-                  "damping at fp, 1/m). The generation (uncalibrated unless the row says calibrated: then with "
-                  "the gains made from the uncalibrated run over the same window): Mansard & Funke on the separation gauges "
-                  "over one repeat period from 5.8 s, before the target stops and before the wall's reflection "
-                  "is back, 0.5-3 fp, against the target signal over the same window; with a window of one "
-                  "repeat period the peak falls on a bin and Tp is exact or a bin away (17-25 %).", "",
-                  "| kernel, absorber, dp (m) | target Hs (m) | Hm0 arriving (mm) | Hm0 leaving (mm) | leaving / arriving "
-                  "(below 10 %) | per window | perfect absorber, linear flume (delta 0 / 0.1 / 0.2) | generation: "
-                  "Hm0 / Tp error |",
-                  "|---|---|---|---|---|---|---|---|"]
-        for c in short_runs:
-            lin = c["linear_flume_perfect_absorber"]
-            lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g}"
-                         f"{', calibrated' if c.get('calibrated') else ''}{_gauge_label(c)} | "
-                         f"{c['hs']:g} | {1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_from_paddle']:.2f} | "
-                         f"**{100 * c['ratio']:.1f} %** | {100 * min(c['ratio_per_window']):.1f}-"
-                         f"{100 * max(c['ratio_per_window']):.1f} % | "
-                         + " / ".join(f"{100 * lin[k]:.1f} %" for k in ("0", "0.1", "0.2")) + " | "
-                         + (" / ".join(f"{round(100 * c['generation'][k], 1) + 0.0:+.1f} %"
-                                       for k in ("Hm0_error", "Tp_error")) if "generation" in c else "not measured")
-                         + " |")
+        if small:
+            lines.append(f"On the smaller sea (Hs = {small[0]['hs']:g} m) every set-up reads more: what leaves the "
+                         f"paddle ({min(_mm(r['Hm0_from_paddle']) for r in small)}-"
+                         f"{max(_mm(r['Hm0_from_paddle']) for r in small)} mm) hardly depends on what arrives, "
+                         "and the still-water runs below show where it comes from.")
         lines.append("")
-        per = [c for c in short_runs if "per_frequency" in c]
-        if per:
-            fs = per[0]["per_frequency"]["f"]
-            lines += ["Per Fourier bin of the band (the same runs): the amplitudes (mm) of the leaving and the "
-                      "arriving wave, pooled over the windows as the Hm0 are, and their ratio.", "",
-                      "| kernel, absorber, dp (m) | target Hs (m) | "
-                      + " | ".join(f"{f:.3f} Hz" for f in fs) + " |",
-                      "|---|---|" + "---|" * len(fs)]
-            for c in per:
-                pf = c["per_frequency"]
-                if len(pf["f"]) != len(fs) or not np.allclose(pf["f"], fs):
-                    continue
-                lines.append(f"| {c['kernel']}, {IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'}, {c['dp']:g}"
-                             f"{', calibrated' if c.get('calibrated') else ''}{_gauge_label(c)} | {c['hs']:g} | "
-                             + " | ".join(f"{1e3 * a:.2f} / {1e3 * b:.2f} ({100 * a / b:.0f} %)"
-                                          for a, b in zip(pf["leaving"], pf["arriving"])) + " |")
-            lines.append("")
-    if still_runs:
-        lines += ["### The same wall flume in still water", "",
-                  f"The design above with a sea of Hs = {1e3 * STILL_HS:g} mm (`python tools/validate.py --only "
-                  "still_water [--still-control none]`): what leaves the paddle over the same windows is what "
-                  "the flume and its paddle make by themselves. Beside the array's pooled leaving and arriving "
-                  f"Hm0 (0.5-1.5 fp), over {still_runs[0]['spectra_window'][0]:g}-"
-                  f"{still_runs[0]['spectra_window'][1]:g} s: the Hm0 of the paddle gauge's record, and of the wave "
-                  "Biesel's piston theory makes of the paddle's motion (T(kd) times its displacement; both records "
-                  "without their linear trend).", "",
-                  "| paddle, kernel, dp (m) | Hm0 leaving (mm) | Hm0 arriving (mm) | residual (mm) | paddle gauge "
-                  "(mm) | wave of the paddle's motion (mm) | paddle x: rms without trend / mean (mm) |",
-                  "|---|---|---|---|---|---|---|"]
-        for c in still_runs:
-            who = (f"absorbing ({IRR_ABSORBERS[c['absorber']][3] or 'long-wave gain'})"
-                   if c["control"] == "absorbing" else "plain piston")
-            lines.append(f"| {who}, {c['kernel']}, {c['dp']:g}{_gauge_label(c)} | {1e3 * c['Hm0_from_paddle']:.2f} | "
-                         f"{1e3 * c['Hm0_towards_paddle']:.2f} | {1e3 * c['Hm0_noise']:.2f} | "
-                         f"{1e3 * c['Hm0_paddle_gauge']:.2f} | {1e3 * c['Hm0_radiated_by_motion']:.2f} | "
-                         f"{1e3 * c['paddle_x_rms']:.2f} / {round(1e3 * c.get('paddle_mean_x', math.nan), 1) + 0.0:.1f} |")
+        keys += short
+    # the first measure and the variants it was read on
+    other = [(k, r) for k, r in wall if k not in keys]
+    if other or wall:
+        lines += ["### Superseded: absorption over one 8.5 s window", "",
+                  f"The first measure (repeat period {IRR_REPEAT:g} s, target stopped at {w['stop_time']:g} s, "
+                  f"window {w['absorption'][0]:g}-{w['absorption'][1]:g} s) cannot resolve a reflection under 10 %: "
+                  "the arriving wave is not stationary over a window shorter than its repeat period, and on the "
+                  "linear flume a perfect absorber reads 14-18 % on it (`tools/irregular_synthetic.py`). What it "
+                  "gave (leaving / arriving Hm0, 0.5-1.5 fp unless stated):", ""]
+        for k, r in wall:
+            a = r["absorption"]
+            ab = a["absorbing"]
+            first = ab.get("ratio_first_order_array", ab.get("ratio_first_order"))
+            fig = ""
+            what = (f"{_walls(r)} walls, {_kernel(r)} kernel, {IRR_ABSORBERS[_absorber(r)][3] or 'long-wave gain'}"
+                    + (f", {len(ab['array_gauges'])}-gauge array" if "array_gauges" in ab else ""))
+            val = (f"{_pct(first)}" if first is not None else f"{_pct(ab['ratio'])} over 0.5-3 fp")
+            ctl = f"; plain piston {_pct(a['none']['ratio'])} over 0.5-3 fp" if "none" in a else ""
+            why = {"dynamic": ": over dynamic boundary particles the water level creeps up and the absorber reads "
+                              "it as a reflected wave",
+                   "extrapolated": ": walls held at the fluid's pressure damp as much as repulsive ones, "
+                                   f"and the arriving {_mm(ab['Hm0_towards_paddle'], 1)} mm is at the noise"}.get(_walls(r), "")
+            lines.append(f"- {what}, dp {r['dp']:g} m: {val}{ctl}{why}.{fig}")
+            if k not in keys:
+                keys.append(k)
+        beach = res.get("irregular_beach_design_dp0.02")
+        if beach:
+            bg = beach["generation"]
+            lines.append(f"- The first design (a 12 m beach flume for the generation, a 6 m wall flume for the "
+                         f"absorption, dp 0.02 m): Hm0 {_pct(bg['Hm0_error'], 1, True)} against the nominal Hs but "
+                         f"{_pct(bg['Hm0_incident'] / bg['Hm0_target_record'] - 1, 1, True)} against the target signal "
+                         "over its window: with the components between Fourier bins a record of a minute is not the "
+                         "target spectrum. Replaced by the repeat-period design.")
+            keys.append("irregular_beach_design_dp0.02")
         lines.append("")
-    dn = results.get("density")
-    if dn:
-        lines += ["## 6. Density treatments (breakwater case)", "",
-                  f"`cases/breakwater.toml`, absorbing paddle, dp = {dn['dp']:g} m, {dn['tmax']:g} s; mean "
-                  f"zero-crossing wave height over {dn['window'][0]:g}-{dn['window'][1]:g} s along the flume "
-                  "(in front of a reflective wall: a partial standing wave), and the noise on the wall force "
-                  "(rms of F minus its running mean over T/10).", "",
-                  "| treatment | " + " | ".join(f"H at {x:g} m" for x in dn["gauges"]) + " | force noise (N/m) | "
-                  "noise / mean peak | Kr |", "|---|" + "---|" * (len(dn["gauges"]) + 3)]
-        for name, v in dn["variants"].items():
-            lines.append(f"| {name} | " + " | ".join(f"{h:.4f}" for h in v["H_mean"]) +
-                         f" | {v['force_noise_rms']:.1f} | {100 * v['noise_over_peak']:.1f} % | {v['Kr_MF']:.3f} |")
-        lines += ["", "Figure: [density_treatments.png](validation/figures/density_treatments.png).", ""]
-    notes = DOCS / "validation" / "notes.md"
-    if notes.exists():
-        lines += [notes.read_text()]
-    path.write_text("\n".join(lines))
-    print(f"wrote {path}")
+    # still water
+    if still:
+        still.sort(key=lambda k: (res[k]["control"] != "none", res[k].get("gauge_offset", IRR_GAUGE)))
+        s0 = res[still[0]]
+        lines += ["### The wall flume in still water", "",
+                  f"The whole-repeat-period design with a sea of Hs = {1e3 * STILL_HS:g} mm: what leaves the paddle "
+                  "over the same windows is what the flume and its paddle make by themselves. Beside the array's "
+                  f"pooled Hm0 (0.5-1.5 fp), over {s0['spectra_window'][0]:g}-{s0['spectra_window'][1]:g} s: the "
+                  "paddle gauge's Hm0, and that of the wave Biesel's piston theory makes of the paddle's motion.", "",
+                  "| paddle | leaving / arriving Hm0 (mm) | separation residual (mm) | paddle gauge (mm) "
+                  "| wave of the paddle's motion (mm) |", "|---|---|---|---|---|"]
+        for k in still:
+            c = res[k]
+            who = ("plain piston (at rest)" if c["control"] == "none" else f"absorbing: {_irr_config(c)}")
+            lines.append(f"| {who}, dp {c['dp']:g} m | {_mm(c['Hm0_from_paddle'])} / {_mm(c['Hm0_towards_paddle'])} | "
+                         f"{_mm(c['Hm0_noise'])} | {_mm(c['Hm0_paddle_gauge'])} | {_mm(c['Hm0_radiated_by_motion'])} |")
+        lines += ["", "The surface within a few dp of the paddle moves in the wave band several times more than "
+                  "the waves a metre away, even in front of a piston at rest; the absorbing paddle answers that "
+                  "motion and sends out a wave of its own, less with its gauge further out. That wave is a floor "
+                  "under what the absorption measure can show at dp = 0.01 m; it has not been measured at a "
+                  "finer dp.", ""]
+        keys += still
+    return _Section("Irregular waves (JONSWAP): generation and absorption", lines + _provenance_block(res, keys),
+                    summary, keys + (["irregular"] if "irregular" in res else []))
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--only", choices=("generation", "breakwater", "second_order", "overtopping", "irregular",
-                                       "irregular_absorption", "still_water", "density"))
+def _sec_overtopping(res: dict) -> _Section | None:
+    o = res.get("overtopping")
+    if not o:
+        return None
+    runs = _overtopping_runs(res)
+    n_win = sum(1 for t0 in o["event_start"] if o["window"][0] <= t0 < o["window"][1])
+    ok = o["max_abs_mismatch_particles"] <= 1.0
+    e71, e75 = o["eurotop"]["7.1"], o["eurotop"]["7.5"]
+    lines = ["`cases/overtopping.toml`: a caisson with a 0.2 m crest, freeboard Rc = "
+             f"{o['rc']:.3f} m (Rc/H = {o['rc'] / H:.2f}), regular waves H = {H} m, T = {T} s in d = {D} m, absorbing "
+             "paddle; the basin behind the caisson starts dry. A gauge on the middle of the crest integrates the "
+             "discharge every step; the check is the fluid volume found behind the gauge line (bookkeeping). "
+             "**Criterion: the two agree within one particle volume (dp^2) per event.** The mean discharge is "
+             f"taken over {o['window'][0]:g}-{o['window'][1]:g} s, once the train is steady at the caisson.", "",
+             "Command: `python tools/validate.py --only overtopping --ot-dp DP`.", "",
+             "| dp (m) | Rc / dp | events | largest gauge - bookkeeping per event (dp^2) | met | mean discharge (l/s/m) "
+             "| incident H (m) |", "|---|---|---|---|---|---|---|"]
+    for _k, c in runs:
+        lines.append(f"| {c['dp']:g} | {c['rc'] / c['dp']:.1f} | {c['n_events']} | {c['max_abs_mismatch_particles']:.2f} | "
+                     f"{_yes(c['max_abs_mismatch_particles'] <= 1.0)} | {1000 * c['q_mean']:.2f} | {c['H_incident']:.4f} |")
+    lines += ["", f"At dp = {o['dp']:g} m, over the whole run the gauge counts {o['total_volume']:.5f} m^3/m against "
+              f"{o['total_bookkeeping']:.5f} m^3/m ({o['total_mismatch_particles']:+.2f} particle volumes); "
+              f"{n_win} events in the window give **{1000 * o['q_mean']:.2f} l/s/m**. EurOtop 2018 for the measured "
+              f"incident height ({o['H_incident']:.3f} m): Eq. 7.1 (vertical wall, no influencing foreshore) "
+              f"{1000 * e71['q']:.2f} l/s/m (one sigma {1000 * e71['q_low']:.2f}-{1000 * e71['q_high']:.2f}), Eq. 7.5 "
+              f"(influencing foreshore, non-impulsive) {1000 * e75['q']:.2f} ({1000 * e75['q_low']:.2f}-"
+              f"{1000 * e75['q_high']:.2f}). The formulas are for irregular waves and a storm mean, with a spread "
+              "of heights; with a regular wave every wave reaches the crest, and at this Rc/H they are at the edge "
+              "of their data, so the comparison is indicative."]
+    if len(runs) > 1:
+        q = {c["dp"]: c["q_mean"] for _k, c in runs}
+        d = sorted(q)
+        lines.append("")
+        lines.append(f"The discharge is **not converged in dp**: from dp = {d[1]:g} to {d[0]:g} m it still rises by "
+                     f"{_pct(q[d[0]] / q[d[1]] - 1, 0)}; at Rc below one dp the repulsive crest holds the water back. "
+                     "A freeboard of a few particle spacings at least is needed.")
+    lines.append("")
+    keys = [k for k, _c in runs]
+    return _Section("Overtopping of a low-crested caisson", lines + _provenance_block(res, keys),
+                    [("Overtopping", f"gauge against bookkeeping per event, dp {o['dp']:g} m",
+                      f"{o['max_abs_mismatch_particles']:.2f} dp^2", "at most 1 dp^2", ok, o),
+                     ("Overtopping", f"mean discharge, dp {o['dp']:g} m", f"{1000 * o['q_mean']:.2f} l/s/m",
+                      f"EurOtop Eq. 7.5: {1000 * e75['q']:.2f} l/s/m ({1000 * e75['q_low']:.2f}-{1000 * e75['q_high']:.2f})",
+                      None, o)],
+                    keys + ["overtopping"])
+
+
+def _sec_density(res: dict) -> _Section | None:
+    dn = res.get("density")
+    if not dn:
+        return None
+    v = dn["variants"]
+    lines = [f"`cases/breakwater.toml` with the absorbing paddle at dp = {dn['dp']:g} m for {dn['tmax']:g} s, with "
+             "the Shepard filter near the structure (the case, the paper's choice), the filter everywhere, and "
+             "delta-SPH density diffusion (Molteni & Colagrossi 2009, delta = 0.1) instead. Measured: the mean "
+             f"zero-crossing wave height along the flume over {dn['window'][0]:g}-{dn['window'][1]:g} s (in front "
+             "of a reflective wall, a partial standing wave) and the noise on the wall force (rms of F minus its "
+             "running mean over T/10). A comparison, without a criterion.", "",
+             f"Command: `python tools/validate.py --only density --density-dp {dn['dp']:g} --density-tmax {dn['tmax']:g}`.", "",
+             "| treatment | " + " | ".join(f"H at {x:g} m" for x in dn["gauges"]) + " | force noise (N/m) | "
+             "noise / mean peak | Kr |", "|---|" + "---|" * (len(dn["gauges"]) + 3)]
+    for name, c in v.items():
+        lines.append(f"| {name} | " + " | ".join(f"{h:.4f}" for h in c["H_mean"]) +
+                     f" | {c['force_noise_rms']:.1f} | {_pct(c['noise_over_peak'])} | {c['Kr_MF']:.3f} |")
+    lines += ["", "At this resolution the treatment matters less than dp: all three lose about 40 % of the height "
+              "between 0.5 and 3.5 m (the damping of [damping.md](validation/damping.md)). delta-SPH damps most and "
+              "gives the noisiest wall force. The comparison at dp = 0.01 m has not been made. "
+              f"Figure: {_fig('density_treatments.png')}.", ""]
+    return _Section("Density treatments (breakwater case)", lines + _provenance_block(res, ["density"]),
+                    [("Density treatments", "wall-force noise / mean peak: "
+                      + ", ".join(v.keys()), " / ".join(_pct(c["noise_over_peak"]) for c in v.values()),
+                      "a comparison", None, dn)],
+                    ["density"])
+
+
+_SECTIONS = (_sec_dam_break, _sec_generation, _sec_breakwater, _sec_second_order, _sec_irregular,
+             _sec_overtopping, _sec_density)
+
+
+def _anchor(title: str) -> str:
+    import re
+    return re.sub(r"[^\w\- ]", "", title.lower()).replace(" ", "-")
+
+
+def render_report(results: dict) -> str:
+    """docs/validation.md from the records."""
+    sections = [s for s in (f(results) for f in _SECTIONS) if s is not None]
+    shown = {k for s in sections for k in s.keys}
+    rest = [k for k in results if k not in shown]
+    if rest:
+        sections.append(_Section("Other records", ["Records the sections above do not show.", "",
+                                                   *(_prov_line(k, results[k]) for k in rest), ""], [], rest))
+    lines = ["# Validation", "",
+             "The validation cases of the flume: for each, its set-up, the command that remakes it, the result "
+             "beside its criterion or reference, its figure, and where the numbers come from. This file is "
+             "generated from the records in `docs/validation/results.json` by `python tools/validate.py --report`; "
+             "the figures are in `docs/validation/figures/`.", "",
+             "Each record names the commit of the code that made it, its date, the CPU model, the thread count, "
+             "the wall time and the command. A record is *reproduced by the current code* when the code "
+             "(fortran/, pysph_driver/, meson.build, meson.options) is unchanged since its commit; otherwise it "
+             "is marked as not re-run with the current code. Wall times depend on the CPU and on what else ran "
+             "beside them; records made before runs kept their machine say \"CPU not recorded\".", "",
+             "| case | quantity | result | criterion / reference | met? | current code | section |",
+             "|---|---|---|---|---|---|---|"]
+    for i, s in enumerate(sections, 1):
+        s.title = f"{i}. {s.title}"
+        for case, quantity, result, crit, met, rec in s.summary:
+            lines.append(f"| {case} | {quantity} | {result} | {crit} | "
+                         f"{'-' if met is None else _yes(met)} | {'yes' if reproduced(rec)[0] else 'no'} | "
+                         f"[{i}](#{_anchor(s.title)}) |")
+    lines.append("")
+    for s in sections:
+        lines += [f"## {s.title}", "", *s.lines]
+    while lines and lines[-1] == "":
+        lines.pop()
+    return "\n".join(lines) + "\n"
+
+
+def write_report(results: dict) -> None:
+    REPORT.parent.mkdir(parents=True, exist_ok=True)
+    REPORT.write_text(render_report(results))
+    print(f"wrote {REPORT}")
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(description="The validation runs and docs/validation.md.")
+    ap.add_argument("--only", choices=("dam_break", "generation", "breakwater", "second_order", "overtopping",
+                                       "irregular", "irregular_absorption", "still_water", "density"))
+    ap.add_argument("--report", action="store_true",
+                    help="rewrite the report from the records only (no runs)")
+    ap.add_argument("--runs", type=Path, default=RUNS, help="directory of the runs")
+    ap.add_argument("--results", type=Path, default=RESULTS, help="the records (JSON)")
+    ap.add_argument("--report-to", type=Path, default=REPORT,
+                    help="the report; its figures and the breakwater table go to <stem>/ beside it")
     ap.add_argument("--irr-dp", type=float, default=H / 5, help="dp of the irregular-wave runs")
     ap.add_argument("--irr-controls", default="absorbing,none",
                     help="irregular: the paddles run in the wall flume (absorbing first; none is the control)")
@@ -1282,10 +1663,23 @@ def main() -> int:
                     help="which second-order case to run")
     ap.add_argument("--so-control", choices=("none", "absorbing"), default="none",
                     help="paddle control of the second-order runs (none: a plain piston)")
-    ap.add_argument("--tmax", type=float, default=40.0)
-    ap.add_argument("--dp", type=float, default=0.01)
+    ap.add_argument("--tmax", type=float, default=40.0, help="breakwater: flume time (s)")
+    ap.add_argument("--dp", type=float, default=0.01, help="breakwater: particle spacing (m)")
     ap.add_argument("--threads", type=int, default=2)
-    args = ap.parse_args()
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    global RUNS, RESULTS, REPORT, FIGS
+    args = parser().parse_args(argv)
+    RUNS, RESULTS, REPORT = args.runs.resolve(), args.results.resolve(), args.report_to.resolve()
+    FIGS = REPORT.parent / REPORT.stem / "figures"
+    results = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    if args.report:
+        if args.only:
+            raise SystemExit("--report writes the report from the records only: not with --only")
+        write_report(results)
+        return 0
     if args.irr_hs != IRR_HS and args.only != "irregular_absorption":
         raise SystemExit("--irr-hs: only with --only irregular_absorption")
     if args.irr_gains_from and not (args.irr_calibrated and args.only == "irregular_absorption"):
@@ -1300,28 +1694,29 @@ def main() -> int:
         raise SystemExit(f"--irr-hs: {args.irr_hs:g} m is not between 0 and half the depth ({0.5 * D:g} m)")
     RUNS.mkdir(parents=True, exist_ok=True)
     FIGS.mkdir(parents=True, exist_ok=True)
-    gen = bw = None
+    made: dict = {}
+    if args.only in (None, "dam_break"):
+        print("dam break (SPHysics Case1):")
+        made["dam"] = dam_break(args.threads)
+        made["dam"]["provenance"] = _provenance("dam_break")
     if args.only in (None, "generation"):
         print("generation:")
-        gen = generation(H / 10, args.threads)
-        gen["provenance"] = _provenance("generation")
+        made["gen"] = generation(H / 10, args.threads)
+        made["gen"]["provenance"] = _provenance("generation")
     if args.only in (None, "breakwater"):
         print("breakwater:")
-        bw = breakwater(args.dp, args.tmax, args.threads)
-        bw["provenance"] = _provenance("breakwater")
-    so = None
+        made["bw"] = breakwater(args.dp, args.tmax, args.threads)
+        made["bw"]["provenance"] = _provenance("breakwater")
     if args.only in (None, "second_order"):
-        so = []
+        made["so"] = []
         for name in (SO_CASES if args.so_case == "both" else (args.so_case,)):
             print(f"second order ({name}):")
-            so.append(second_order(args.so_dp, args.threads, SO_CASES[name], args.so_control))
-            so[-1]["provenance"] = _provenance("second_order")
-    ot = None
+            made["so"].append(second_order(args.so_dp, args.threads, SO_CASES[name], args.so_control))
+            made["so"][-1]["provenance"] = _provenance("second_order")
     if args.only in (None, "overtopping"):
         print("overtopping:")
-        ot = overtopping(args.ot_dp, args.threads)
-        ot["provenance"] = _provenance("overtopping")
-    irr = None
+        made["ot"] = overtopping(args.ot_dp, args.threads)
+        made["ot"]["provenance"] = _provenance("overtopping")
     if args.only == "irregular":        # long: only on request
         print("irregular:")
         controls = tuple(c.strip() for c in args.irr_controls.split(","))
@@ -1335,26 +1730,29 @@ def main() -> int:
                                                                 absorber, args.irr_array, args.irr_kernel)
         irr["provenance"] = _provenance("irregular")
         irregular_figure(irr)
-    short = None
+        made["irr"] = irr
     if args.only == "irregular_absorption":   # one run: only on request
         print("irregular absorption over whole repeat periods:")
-        short = irregular_short(args.irr_dp, args.threads, "delay" if args.irr_absorber_delay else args.irr_absorber,
-                                args.irr_kernel, args.irr_hs, args.irr_calibrated, args.irr_gauge_offset,
-                                args.irr_gains_from, args.irr_gauge_count)
-        short["provenance"] = _provenance("irregular_absorption")
-    still = None
+        made["irr_short"] = irregular_short(args.irr_dp, args.threads,
+                                            "delay" if args.irr_absorber_delay else args.irr_absorber,
+                                            args.irr_kernel, args.irr_hs, args.irr_calibrated, args.irr_gauge_offset,
+                                            args.irr_gains_from, args.irr_gauge_count)
+        made["irr_short"]["provenance"] = _provenance("irregular_absorption")
     if args.only == "still_water":      # one run: only on request
         print("the wall flume in still water:")
-        still = still_water(args.irr_dp, args.threads, args.still_control,
-                            "delay" if args.irr_absorber_delay else args.irr_absorber, args.irr_kernel,
-                            args.irr_gauge_offset, args.irr_gauge_count)
-        still["provenance"] = _provenance("still_water")
-    dens = None
+        made["still"] = still_water(args.irr_dp, args.threads, args.still_control,
+                                    "delay" if args.irr_absorber_delay else args.irr_absorber, args.irr_kernel,
+                                    args.irr_gauge_offset, args.irr_gauge_count)
+        made["still"]["provenance"] = _provenance("still_water")
     if args.only == "density":          # three runs: only on request
         print("density treatments:")
-        dens = density(args.density_dp, args.density_tmax, args.threads)
-        dens["provenance"] = _provenance("density")
-    write_report(gen, bw, so, ot, irr, dens, short, still)
+        made["dens"] = density(args.density_dp, args.density_tmax, args.threads)
+        made["dens"]["provenance"] = _provenance("density")
+    results = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}   # as it is now, after the runs
+    store_records(results, **made)
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(results, indent=1, default=float))
+    write_report(results)
     return 0
 
 

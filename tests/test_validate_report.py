@@ -1,0 +1,107 @@
+"""The validation report (tools/validate.py, docs/validation.md): the fast dam-break section run
+into a temporary directory against SPHysics v2.2's own output, and the committed document
+against what `--report` writes from the committed records."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shlex
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO, load_tool
+
+DOCS = REPO / "docs"
+FORBIDDEN = re.compile(r"(\bstop [0-9]+|\bissue [0-9]+|must show|\bsessions?\b|\.\./shared)", re.I)
+
+
+def _validate(*args: str, timeout: float) -> subprocess.CompletedProcess:
+    # threads that sleep while they wait: on a machine whose cores are busy with other runs,
+    # spinning OpenMP threads make a 2-thread run many times slower (the results do not change)
+    env = dict(os.environ)
+    env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    return subprocess.run([sys.executable, str(REPO / "tools" / "validate.py"), *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=timeout, env=env)
+
+
+@pytest.fixture(scope="module")
+def dam_break(tmp_path_factory):
+    """`--only dam_break` into a temporary directory: the record and the report it writes."""
+    tmp = tmp_path_factory.mktemp("validate")
+    res = _validate("--only", "dam_break", "--runs", str(tmp / "runs"), "--results", str(tmp / "results.json"),
+                    "--report-to", str(tmp / "validation.md"), "--threads", "2", timeout=1800)
+    assert res.returncode == 0, res.stdout + res.stderr
+    records = json.loads((tmp / "results.json").read_text())
+    return records, (tmp / "validation.md").read_text(), tmp
+
+
+def test_dam_break_against_sphysics(dam_break):
+    """Surge front at 0.2, 0.4, 0.6 s and the water column at the left wall at 0.5 and 1.0 s
+    within 5 % of SPHysics v2.2 (the criteria of tests/test_legacy.py), read from the record."""
+    records, _, tmp = dam_break
+    assert set(records) == {"dam_break"}
+    r = records["dam_break"]
+    assert r["tmax"] == 1.0 and len(r["times"]) == 51 and r["times"][-1] == pytest.approx(1.0, abs=1e-6)
+    checks = {(c["quantity"], round(c["t"], 2)): c for c in r["checks"]}
+    assert set(checks) == {("front", 0.2), ("front", 0.4), ("front", 0.6), ("column", 0.5), ("column", 1.0)}
+    for key, c in checks.items():
+        assert abs(c["ours"] / c["sphysics"] - 1.0) < 0.05, (key, c)
+        assert c["met"]
+    assert (tmp / "validation" / "figures" / "dam_break_case1.png").stat().st_size > 0
+
+
+def test_dam_break_record_and_section_carry_their_provenance(dam_break):
+    """The record names the commit, CPU, threads, wall time and command; the report's section
+    prints the command and the commit."""
+    records, report, _ = dam_break
+    p = records["dam_break"]["provenance"]
+    assert re.fullmatch(r"[0-9a-f]{12}(\+modified)?", p["commit"]), p
+    assert re.fullmatch(r"\d{4}-\d\d-\d\d", p["date"]) and p["cpu"] and p["threads"] == "2"
+    assert p["wall_s"] > 0 and p["command"].startswith("python tools/validate.py --only dam_break")
+    section = report.split("## 1. Dam break", 1)[1].split("\n## ", 1)[0]
+    assert "`python tools/validate.py --only dam_break`" in section
+    assert f"commit {p['commit']}" in section and p["cpu"] in section
+
+
+def test_committed_report_is_what_the_records_give(tmp_path):
+    """docs/validation.md is `--report` of docs/validation/results.json (so the document cannot
+    drift from the records), under 400 lines, and says nothing of how the work was organised."""
+    out = tmp_path / "validation.md"
+    res = _validate("--report", "--report-to", str(out), timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    committed = (DOCS / "validation.md").read_text()
+    assert out.read_text() == committed, ("docs/validation.md is out of date: run "
+                                          "python tools/validate.py --report")
+    assert len(committed.splitlines()) < 400
+    hits = [m.group(0) for m in FORBIDDEN.finditer(committed)]
+    assert not hits, hits
+    assert "/work/" not in committed
+
+
+def test_every_record_has_provenance_and_a_command_the_cli_takes():
+    """Each record of results.json carries its provenance, and its command parses with
+    tools/validate.py's options and names the record's section."""
+    validate = load_tool("validate")
+    results = json.loads((DOCS / "validation" / "results.json").read_text())
+    for key, rec in results.items():
+        p = rec.get("provenance")
+        assert p and {"commit", "date", "cpu", "threads", "wall_s", "command"} <= set(p), key
+        argv = shlex.split(p["command"])
+        assert argv[:2] == ["python", "tools/validate.py"], key
+        args = validate.parser().parse_args(argv[2:])
+        assert args.only == p["section"], key
+
+
+def test_validation_files_say_nothing_of_how_the_work_was_organised():
+    """The validation's own files: no organisational words and no paths of a machine."""
+    files = [DOCS / "validation.md", *(DOCS / "validation").glob("*.md"), *(DOCS / "validation").glob("*.txt"),
+             *(DOCS / "validation" / "cases").glob("*.toml"), DOCS / "validation" / "results.json",
+             *(REPO / "tools").glob("*.py")]
+    for f in files:
+        text = f.read_text()
+        assert not FORBIDDEN.search(text), (f.name, FORBIDDEN.search(text).group(0))
+        if f.suffix != ".py":
+            assert "/work/" not in text, f.name
