@@ -15,7 +15,9 @@ import pytest
 from conftest import REPO, load_tool
 
 DOCS = REPO / "docs"
-FORBIDDEN = re.compile(r"(\bstop [0-9]+|\bissue [0-9]+|must show|\bsessions?\b|\.\./shared)", re.I)
+FORBIDDEN = re.compile(r"(\bstop\s[0-9]+|\bissue\s[0-9]+|must\sshow|\bsessions?\b|\.\./shared)", re.I)
+# absolute paths of a machine (home, work or temporary folders)
+MACHINE_PATH = re.compile(r"(?<![\w.])/(work|home|root|tmp|mnt|Users)/")
 
 
 def _validate(*args: str, timeout: float) -> subprocess.CompletedProcess:
@@ -78,7 +80,7 @@ def test_committed_report_is_what_the_records_give(tmp_path):
     assert len(committed.splitlines()) < 400
     hits = [m.group(0) for m in FORBIDDEN.finditer(committed)]
     assert not hits, hits
-    assert "/work/" not in committed
+    assert not MACHINE_PATH.search(committed)
 
 
 def test_every_record_has_provenance_and_a_command_the_cli_takes():
@@ -104,4 +106,4 @@ def test_validation_files_say_nothing_of_how_the_work_was_organised():
         text = f.read_text()
         assert not FORBIDDEN.search(text), (f.name, FORBIDDEN.search(text).group(0))
         if f.suffix != ".py":
-            assert "/work/" not in text, f.name
+            assert not MACHINE_PATH.search(text), f.name
