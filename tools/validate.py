@@ -120,7 +120,21 @@ def _provenance(section: str) -> dict:
     return {"section": section, "commit": ", ".join(sorted(commits)),
             "date": datetime.datetime.fromtimestamp(ended, datetime.timezone.utc).strftime("%Y-%m-%d"),
             "cpu": ", ".join(sorted(cpus)), "threads": ", ".join(str(n) for n in sorted(threads)),
-            "wall_s": wall, "command": " ".join(["python tools/validate.py", *sys.argv[1:]])}
+            "wall_s": wall, "command": " ".join(["python tools/validate.py", *_physics_args(sys.argv[1:])])}
+
+
+def _physics_args(argv: list[str]) -> list[str]:
+    """The command's arguments without the locations of its files (--runs, --results,
+    --report-to), which do not change a record."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a in ("--runs", "--results", "--report-to"):
+            skip = True
+        elif not a.startswith(("--runs=", "--results=", "--report-to=")):
+            out.append(a)
+    return out
 
 
 def _run(case: Path | str, out: Path, args: list[str], threads: int) -> float:
@@ -243,7 +257,10 @@ def breakwater(dp: float, tmax: float, threads: int) -> dict:
     wall_b = _run(REPO / "cases" / "breakwater.toml", out_b, common + ["--set", "paddle.control=none"], threads)
     window = (15.0, tmax) if tmax > 20 else None
     text = report.analyse_run(out_a / "run.h5", window=window, figures=FIGS, against=out_b / "run.h5")
-    text = text.replace(f"{REPO}/", "")          # the table names runs and figures relative to the repository
+    # the table names runs and figures relative to the repository (runs/ may be a link elsewhere)
+    for runs in {RUNS.resolve(), RUNS.absolute()}:
+        text = text.replace(f"{runs}/", "docs/validation/runs/")
+    text = text.replace(f"{REPO}/", "")
     ra = report.analyse(out_a / "run.h5", window=window)
     rb = report.analyse(out_b / "run.h5", window=window)
 
@@ -254,6 +271,10 @@ def breakwater(dp: float, tmax: float, threads: int) -> dict:
                 "Kr_paddle": getattr(r.paddle_reflection, "ratio", math.nan) if r.paddle_reflection else math.nan,
                 "H_incident": getattr(r.mf, "H_incident", math.nan),
                 "height_variation_2m": getattr(g, "height_variation", math.nan) if g else math.nan,
+                # the same over whole waves only: where the second harmonic dips a crest below
+                # the mean level, the zero down-crossing splits one wave into two of about T/2
+                "height_variation_2m_whole": _whole_wave_variation(g),
+                "split_waves_2m": int(np.count_nonzero(g.periods < 0.75 * T)) if g else 0,
                 "H_mean_2m": getattr(g, "H_mean", math.nan) if g else math.nan,
                 "force_mean_peak": getattr(f, "mean_peak", math.nan) if f else math.nan,
                 "force_max": getattr(f, "overall_max", math.nan) if f else math.nan,
@@ -262,6 +283,14 @@ def breakwater(dp: float, tmax: float, threads: int) -> dict:
                 "mean_eta_paddle": r.paddle.get("mean_eta", math.nan)}
     return {"dp": dp, "tmax": tmax, "window": window, "absorbing": numbers(ra), "none": numbers(rb),
             "wall_s": [wall_a, wall_b], "table": text}
+
+
+def _whole_wave_variation(stats) -> float:
+    """max(H) - min(H) over the waves of a zero-crossing analysis longer than 0.75 T."""
+    if stats is None:
+        return math.nan
+    whole = np.asarray(stats.heights)[np.asarray(stats.periods) >= 0.75 * T]
+    return float(whole.max() - whole.min()) if whole.size else math.nan
 
 
 def second_order(dp: float, threads: int, case: SecondOrderCase, control: str = "none") -> dict:
@@ -1235,6 +1264,8 @@ def _sec_breakwater(res: dict) -> _Section | None:
              f"| reflected / incident amplitude at the paddle | {a['Kr_paddle']:.3f} | {n['Kr_paddle']:.3f} | 0.42 / - |",
              f"| wave-height variation at x = 2 m | {a['height_variation_2m']:.4f} m | {n['height_variation_2m']:.4f} m "
              "| 0.004 / 0.023 m |",
+             *([f"| the same over whole waves (period above 0.75 T) | {a['height_variation_2m_whole']:.4f} m | "
+                f"{n['height_variation_2m_whole']:.4f} m | |"] if "height_variation_2m_whole" in a else []),
              f"| mean wave height at x = 2 m | {a['H_mean_2m']:.4f} m | {n['H_mean_2m']:.4f} m | |",
              f"| wall force, mean per-wave peak | {a['force_mean_peak']:.0f} N/m | {n['force_mean_peak']:.0f} N/m "
              "| about 130 / 320 N/m |",
@@ -1246,7 +1277,12 @@ def _sec_breakwater(res: dict) -> _Section | None:
              f"wall is much smaller than the paper's ({n['force_mean_peak']:.0f} against about 320 N/m): at this "
              "dp the flume damps the re-reflected waves on their extra trips along it. The absorbing paddle "
              f"drifts by {1000 * a['paddle_mean_x']:+.0f} mm on average (no drift correction, as in the paper; "
-             "`paddle.drift_correction` pulls it back). The paper's dp (about 70,000 particles) has not been run.", "",
+             "`paddle.drift_correction` pulls it back). The paper's dp (about 70,000 particles) has not been run.",
+             *(["", f"At x = 2 m the zero down-crossing analysis finds {a['split_waves_2m']} waves of about T/2 with "
+                f"absorption and {n['split_waves_2m']} without: where the second harmonic of the partial standing wave "
+                "takes a crest below the mean level, one wave is counted as two low ones, and they set the height "
+                "variation of the first row; the second row leaves them out."] if a.get("split_waves_2m") or n.get("split_waves_2m") else []),
+             "",
              "Figures (numbered as the paper's): " + ", ".join(_fig(f) for f in BREAKWATER_FIGURES) + ". Full "
              "analysis table: [breakwater_table.txt](validation/breakwater_table.txt).", ""]
     return _Section("Breakwater (Didier & Neves 2012)", lines + _provenance_block(res, ["breakwater"]),
@@ -1254,7 +1290,9 @@ def _sec_breakwater(res: dict) -> _Section | None:
                      ("Breakwater", "wall force, mean peak, with / without absorption",
                       f"{a['force_mean_peak']:.0f} / {n['force_mean_peak']:.0f} N/m", "paper: about 130 / 320 N/m", None, b),
                      ("Breakwater", "wave-height variation at 2 m, with / without",
-                      f"{a['height_variation_2m']:.4f} / {n['height_variation_2m']:.4f} m", "paper: 0.004 / 0.023 m", None, b)],
+                      f"{a['height_variation_2m']:.4f} / {n['height_variation_2m']:.4f} m"
+                      + (f" (whole waves: {a['height_variation_2m_whole']:.4f} / {n['height_variation_2m_whole']:.4f} m)"
+                         if "height_variation_2m_whole" in a else ""), "paper: 0.004 / 0.023 m", None, b)],
                     ["breakwater"])
 
 
