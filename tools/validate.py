@@ -1338,8 +1338,13 @@ def _sec_second_order(res: dict) -> _Section | None:
     steep = next((res[k] for k in keys if res[k]["case"] == "steep" and res[k]["control"] == "none"), None)
     if steep:
         f1 = steep["first"]
-        lines += ["", "The mild wave meets the criterion at both dp, and better with the absorbing paddle, whose "
-                  "target then holds the Stokes bound harmonic. The steep wave (H/L = "
+        mild = [res[k] for k in keys if res[k]["case"] == "mild"]
+        missed = [f"{'plain piston' if s['control'] == 'none' else 'absorbing'} at dp {s['dp']:g} m" for s in mild
+                  if s["free_ratio"] < 3]
+        lines += ["", ("The mild wave meets the criterion in every run, " if not missed else
+                       "The mild wave meets the criterion except with the " + ", ".join(missed) + "; it does ")
+                  + "better with the absorbing paddle, whose target then holds the Stokes bound harmonic. "
+                  "The steep wave (H/L = "
                   f"{steep['steepness']:.3f}) does not: its fitted bound harmonic is "
                   f"{_pct(f1['bound_amplitude'] / f1['stokes_bound_amplitude'] - 1)} above Stokes' second-order value "
                   f"and the two-wave model misses {100 * f1['residual']:.0f} % of its second harmonic, so the wave is "
