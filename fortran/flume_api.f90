@@ -125,7 +125,7 @@ contains
     if (cfg%boundary < BC_REPULSIVE .or. cfg%boundary > BC_EXTRAPOLATED) then
       call fail(status, 1, 'unknown boundary condition'); return
     end if
-    if (cfg%scheme < SCHEME_PREDICTOR_CORRECTOR .or. cfg%scheme > SCHEME_SYMPLECTIC) then
+    if (cfg%scheme < SCHEME_PREDICTOR_CORRECTOR .or. cfg%scheme > SCHEME_LEAPFROG) then
       call fail(status, 1, 'unknown time-stepping scheme'); return
     end if
     if (cfg%filter < FILTER_NONE .or. cfg%filter > FILTER_MLS) then

@@ -52,13 +52,17 @@ contains
     real(dp), intent(in) :: xg
     real(dp) :: xc(max_column), zc(max_column), vc(max_column), rr(max_column), ww(max_column)
     real(dp) :: vk(max_column)
-    integer :: n, nk, ix1, ix2, ix, iz, j1, j2, j, k, m, nsample
+    integer :: row_start(0:ncz)
+    integer :: n, nk, ix1, ix2, ix, iz, j1, j2, j, k, m, nsample, r1, r2
     real(dp) :: two_h, ztop, z, zprev, c, cprev, step, dxj
     two_h = 2.0_dp * cfg%h
     call columns_near(xg, ix1, ix2)
     n = 0
     ztop = -huge(1.0_dp)
+    ! the column's fluid particles within 2h of xg, row of cells by row (row_start(iz) + 1 is
+    ! the first of row iz), so that a sample at z needs only the rows beside its own
     do iz = 0, ncz - 1
+     row_start(iz) = n
      do ix = ix1, ix2
       call grid_cell_range(ix, iz, j1, j2)
       do j = j1, j2
@@ -71,6 +75,7 @@ contains
       end do
      end do
     end do
+    row_start(ncz) = n
     zsurf = NO_SURFACE
     if (n == 0) return
     step = 0.1_dp * cfg%dp_fluid
@@ -79,10 +84,14 @@ contains
     zprev = z
     nsample = int((ztop - cfg%zmin + 2.0_dp * two_h) / step) + 2
     do m = 1, nsample
-      ! c(z) from the particles within 2h of (xg, z): those of the column within 2h in z
-      ! (the others have W = 0; leaving them out keeps the sum and spares most kernel values)
+      ! c(z) from the particles within 2h of (xg, z): those of the column within 2h in z,
+      ! which lie in the rows of cells next to z's (cells are wider than 2h; the others have
+      ! W = 0: leaving them out keeps the sum and spares most kernel values)
+      iz = min(max(int((z - cfg%zmin) / cell_size) + 1, 0), ncz - 1)
+      r1 = row_start(max(iz - 1, 0)) + 1
+      r2 = row_start(min(iz + 2, ncz))
       nk = 0
-      do k = 1, n
+      do k = r1, r2
         if (abs(zc(k) - z) >= two_h) cycle
         nk = nk + 1
         rr(nk) = sqrt(xc(k)**2 + (zc(k) - z)**2)

@@ -1,5 +1,6 @@
 !> Time integration: predictor-corrector (SPHysics, Monaghan 1989), Verlet (Verlet 1967 with
-!> a first-order step every N steps) and symplectic position-Verlet (Leimkuhler 1996), with
+!> a first-order step every N steps), symplectic position-Verlet (Leimkuhler 1996) and the
+!> leapfrog (position Verlet with one rate evaluation per step), with
 !> the moving boundaries placed at the stage times given by the caller, the variable time
 !> step (Monaghan & Kos 1999), the density filter and the per-step stability checks.
 module sph_integrator
@@ -72,6 +73,30 @@ contains
       call refresh_pressure()
       last_dt_force = min(dtf1, dt_force)
       last_dt_sound = min(dts1, dt_sound)
+    case (SCHEME_LEAPFROG)
+      ! Position Verlet, drift-kick-drift (Leimkuhler & Reich 2004), with one rate
+      ! evaluation per step, at the midpoint:
+      !   x* = x^n + dt/2 v^n,  v* = v^n + dt/2 a^(n-1/2),  rho* = rho^n + dt/2 (drho/dt)^(n-1/2),
+      !   a^(n+1/2), (drho/dt)^(n+1/2) = rates(x*, v*, rho*),
+      !   v^(n+1) = v^n + dt a^(n+1/2),  x^(n+1) = x^n + dt/2 (v^n + v^(n+1)),  rho^(n+1) as in
+      !   the symplectic scheme.
+      ! For forces of the positions alone this is the symplectic scheme above with its first
+      ! evaluation saved; the velocity and the density at the midpoint, which the viscous terms
+      ! and the pressure need, are predicted with the rates of the step before (held in ax,
+      ! az, drho, and in checkpoints).  The first step starts from the rates at t = 0.
+      if (.not. verlet_started) then
+        call rates_now(status, message); if (status /= 0) return
+        verlet_started = .true.
+      end if
+      call drift_predict(0.5_dp * dt, wall_density)
+      if (ng > 0) call move_groups(ng, kin_mid, 0.5_dp * dt)
+      call refresh_pressure()
+      call rates_now(status, message); if (status /= 0) return
+      call leapfrog_update(dt, wall_density)
+      if (ng > 0) call move_groups(ng, kin_end, 0.5_dp * dt)
+      call refresh_pressure()
+      last_dt_force = dt_force
+      last_dt_sound = dt_sound
     case (SCHEME_VERLET)
       call rates_now(status, message); if (status /= 0) return
       call verlet_update(dt, mod(step_number, max(cfg%verlet_every, 1)) == 0 .or. .not. verlet_started)
@@ -132,6 +157,31 @@ contains
     !$omp end parallel do
   end subroutine half_update
 
+  !> The leapfrog's midpoint: x = x^n + tau v^n, v = v^n + tau a, rho = rho^n + tau drho/dt with
+  !> the rates of the last evaluation; phi^n kept in x0, z0, u0, w0, rho0 (all particles).
+  subroutine drift_predict(tau, wall_density)
+    real(dp), intent(in) :: tau
+    logical, intent(in) :: wall_density
+    integer :: i
+    !$omp parallel do schedule(static)
+    do i = 1, ps%n
+      ps%x0(i) = ps%x(i); ps%z0(i) = ps%z(i)
+      ps%u0(i) = ps%u(i); ps%w0(i) = ps%w(i)
+      ps%rho0(i) = ps%rho(i)
+      select case (ps%kind(i))
+      case (FLUID)
+        ps%x(i) = ps%x0(i) + tau * ps%u0(i)
+        ps%z(i) = ps%z0(i) + tau * ps%w0(i)
+        ps%u(i) = ps%u0(i) + tau * ps%ax(i)
+        ps%w(i) = ps%w0(i) + tau * ps%az(i)
+        ps%rho(i) = ps%rho0(i) + tau * ps%drho(i)
+      case (FIXED_BOUNDARY, MOVING_BOUNDARY)
+        if (wall_density) call wall_density_update(i, tau)
+      end select
+    end do
+    !$omp end parallel do
+  end subroutine drift_predict
+
   !> Explicit midpoint: phi^(n+1) = phi^n + dt * dphi/dt(t^(n+1/2)).
   subroutine corrector_update(dt, wall_density)
     real(dp), intent(in) :: dt
@@ -166,6 +216,36 @@ contains
     end do
     !$omp end parallel do
   end subroutine symplectic_update
+
+  !> The leapfrog's corrector: the symplectic one, with XSPH (the midpoint's v_hat - v) in
+  !> the positions: x^(n+1) = x^n + dt/2 (v^n + v^(n+1)) + dt (v_hat - v)^(n+1/2).
+  subroutine leapfrog_update(dt, wall_density)
+    real(dp), intent(in) :: dt
+    logical, intent(in) :: wall_density
+    integer :: i
+    real(dp) :: eps, dux, dwx
+    !$omp parallel do private(eps, dux, dwx) schedule(static)
+    do i = 1, ps%n
+      select case (ps%kind(i))
+      case (FLUID)
+        dux = ps%ux(i) - ps%u(i)
+        dwx = ps%wx(i) - ps%w(i)
+        eps = -ps%drho(i) / ps%rho(i)
+        ps%rho(i) = ps%rho0(i) * (2.0_dp - eps * dt) / (2.0_dp + eps * dt)
+        ps%u(i) = ps%u0(i) + dt * ps%ax(i)
+        ps%w(i) = ps%w0(i) + dt * ps%az(i)
+        ps%x(i) = ps%x0(i) + 0.5_dp * dt * (ps%u0(i) + ps%u(i)) + dt * dux
+        ps%z(i) = ps%z0(i) + 0.5_dp * dt * (ps%w0(i) + ps%w(i)) + dt * dwx
+      case (FIXED_BOUNDARY, MOVING_BOUNDARY)
+        if (wall_density) then
+          eps = -ps%drho(i) / ps%rho(i)
+          ps%rho(i) = ps%rho0(i) * (2.0_dp - eps * dt) / (2.0_dp + eps * dt)
+          if (cfg%dbc_clamp) ps%rho(i) = max(ps%rho(i), cfg%rho_ref)
+        end if
+      end select
+    end do
+    !$omp end parallel do
+  end subroutine leapfrog_update
 
   !> Verlet (SPHysics): x^(n+1) = x^n + dt v_hat^n + dt^2/2 a^n; v^(n+1) = v^(n-1) + 2 dt a^n,
   !> every N-th step (and the first) v^(n+1) = v^n + dt a^n.  x0/u0/w0/rho0 hold step n-1.

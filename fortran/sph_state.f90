@@ -12,7 +12,7 @@ module sph_state
   public :: VISC_ARTIFICIAL, VISC_LAMINAR, VISC_LAMINAR_SPS
   public :: BC_REPULSIVE, BC_DYNAMIC, BC_EXTRAPOLATED
   public :: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
-  public :: SCHEME_PREDICTOR_CORRECTOR, SCHEME_VERLET, SCHEME_SYMPLECTIC
+  public :: SCHEME_PREDICTOR_CORRECTOR, SCHEME_VERLET, SCHEME_SYMPLECTIC, SCHEME_LEAPFROG
   public :: DIFFUSION_NONE, DIFFUSION_MOLTENI
   public :: PRECISION_DOUBLE, PRECISION_MIXED
   public :: MAX_ZONES, MAX_GROUPS
@@ -24,6 +24,8 @@ module sph_state
   integer, parameter :: BC_REPULSIVE = 1, BC_DYNAMIC = 2, BC_EXTRAPOLATED = 3
   integer, parameter :: FILTER_NONE = 0, FILTER_SHEPARD = 1, FILTER_MLS = 2
   integer, parameter :: SCHEME_PREDICTOR_CORRECTOR = 1, SCHEME_VERLET = 2, SCHEME_SYMPLECTIC = 3
+  ! position Verlet with one rate evaluation per step (sph_integrator.take_step)
+  integer, parameter :: SCHEME_LEAPFROG = 4
   integer, parameter :: DIFFUSION_NONE = 0, DIFFUSION_MOLTENI = 1
   ! PRECISION_MIXED: the pair loop (partner data, kernel, pair terms and their sums) in single
   ! precision, the state and the time integration in double (physics.precision)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import os
 import statistics
 import subprocess
@@ -199,4 +200,113 @@ def main(args) -> int:
                 print(format_row(r), flush=True)
     if getattr(args, "json", None):
         Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+    return 0
+
+
+# ---------------------------------------------------------------------------------------
+# whole runs: ``pysph-driver bench --run CASE``
+
+DEVELOP_TIME = 5.0          # s of flume time before the timed part: after the 2.6 s ramp
+
+
+def _state_key(case) -> str:
+    """A short hash of the case as the engine sees it (after the overrides, without
+    time.t_end): two benchmarks share a developed state only if they would build the same run."""
+    import hashlib
+    from .case import to_dict
+    c = to_dict(case)
+    c["time"].pop("t_end", None)
+    return hashlib.sha256(json.dumps(c, sort_keys=True, default=str).encode()).hexdigest()[:10]
+
+
+def _develop(case_file: str, overrides: list[str], t_develop: float, threads: int, state_dir: Path) -> None:
+    """Run the case to t_develop and leave run.h5 and checkpoint.npz in state_dir."""
+    code = ("import json, sys, logging; logging.basicConfig(level=logging.INFO, format='%(message)s'); "
+            "from pysph_driver.cli import load_any_case; from pysph_driver.runner import Run; "
+            "a = json.loads(sys.argv[1]); case = load_any_case(a['case'], a['set']); "
+            "run = Run(case, out_dir=a['out'], threads=a['threads']); "
+            "r = run.run(a['t'], checkpoint_at_end=True); assert r.status == 'completed', r.message")
+    tmp = state_dir.with_name(state_dir.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    spec = {"case": case_file, "set": overrides + [f"time.t_end={t_develop!r}"], "out": str(tmp),
+            "t": t_develop, "threads": threads}
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    proc = subprocess.run([sys.executable, "-c", code, json.dumps(spec)], env=env)
+    if proc.returncode != 0:
+        raise RuntimeError(f"the run to the developed state of {case_file} failed")
+    tmp.rename(state_dir)
+
+
+def _timed_run(state_dir: Path, work: Path, case_file: str, overrides: list[str], t_end: float,
+               threads: int) -> dict:
+    """Continue the developed state to t_end with ``pysph-driver run --restart`` (a fresh
+    process: the whole run as a user runs it, output and all) and time it."""
+    import h5py
+    from .checkpoint import load
+    shutil.rmtree(work, ignore_errors=True)
+    shutil.copytree(state_dir, work)
+    state, _ = load(work / "checkpoint.npz")
+    cmd = [sys.executable, "-m", "pysph_driver", "run", case_file, "--restart", str(work / "checkpoint.npz"),
+           "--tmax", repr(t_end), "--threads", str(threads), "--quiet"]
+    for s in overrides:
+        cmd += ["--set", s]
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS="1")
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    elapsed = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"the timed run failed:\n{proc.stderr.strip()[-2000:]}")
+    with h5py.File(work / "run.h5", "r") as f:
+        r = f["run"].attrs
+        steps = int(r["steps"]) - int(state["step"])
+        wall = float(r["wall_time"]) - float(state.get("wall_time", 0.0))
+        engine = float(r["engine_seconds"]) - float(state["engine"].get("wall_seconds", 0.0))
+        n = int(state["n_particles"])
+        out = {"steps": steps, "particles": n, "wall_time": wall, "command_time": elapsed,
+               "engine_seconds": engine, "threads": int(r["threads"]),
+               "us_per_particle_step": 1e6 * wall / (steps * n),
+               "engine_us_per_particle_step": 1e6 * engine / (steps * n),
+               "outside_share": 1.0 - engine / wall,
+               "code_version": str(f.attrs.get("code_version", "")), "cpu": str(f.attrs.get("cpu", ""))}
+    shutil.rmtree(work, ignore_errors=True)
+    return out
+
+
+def run_main(args, case, overrides: list[str]) -> int:
+    """``bench --run CASE``: whole runs from a developed state (see docs/performance.md).
+    case: the case as loaded with the overrides (by the CLI, which reports bad input)."""
+    case_file = str(Path(args.run).resolve())
+    threads = (args.threads or [os.cpu_count() or 1])[0]
+    t_develop = args.develop
+    duration = args.tmax if args.tmax is not None else 1.0
+    base = Path(args.state_dir) if args.state_dir else Path("runs") / "bench"
+    key = _state_key(case)
+    state_dir = base / f"{Path(case_file).stem}_{key}_t{t_develop:g}"
+    if not (state_dir / "checkpoint.npz").exists():
+        print(f"developing the state: {Path(args.run).name} to t = {t_develop:g} s "
+              f"(kept in {state_dir} for the next benchmarks)", flush=True)
+        base.mkdir(parents=True, exist_ok=True)
+        _develop(case_file, overrides, t_develop, threads, state_dir)
+    from .checkpoint import load
+    state, _ = load(state_dir / "checkpoint.npz")
+    t0 = float(state["time"])
+    print(f"{Path(args.run).name} {' '.join(overrides)}: {state['n_particles']} particles, "
+          f"{threads} thread(s), from t = {t0:.3f} s to {t0 + duration:.3f} s", flush=True)
+    print(f"{'repeat':>6} {'steps':>7} {'wall (s)':>9} {'us/particle-step':>16} {'engine':>7} {'outside':>8}",
+          flush=True)
+    results = []
+    for k in range(getattr(args, "repeats", REPEATS)):
+        r = _timed_run(state_dir, base / f"timed_{os.getpid()}", case_file, overrides, t0 + duration, threads)
+        results.append(r)
+        print(f"{k + 1:>6d} {r['steps']:>7d} {r['wall_time']:>9.2f} {r['us_per_particle_step']:>16.3f} "
+              f"{r['engine_us_per_particle_step']:>7.3f} {100 * r['outside_share']:>7.1f}%", flush=True)
+    med = {k: statistics.median([r[k] for r in results])
+           for k in ("wall_time", "us_per_particle_step", "engine_us_per_particle_step", "outside_share")}
+    print(f"median {results[0]['steps']:>7d} {med['wall_time']:>9.2f} {med['us_per_particle_step']:>16.3f} "
+          f"{med['engine_us_per_particle_step']:>7.3f} {100 * med['outside_share']:>7.1f}%   "
+          f"(code {results[0]['code_version']}, {results[0]['cpu']})", flush=True)
+    if getattr(args, "json", None):
+        Path(args.json).write_text(json.dumps({"case": args.run, "set": overrides, "from": t0,
+                                               "duration": duration, "runs": results, "median": med},
+                                              indent=2) + "\n")
     return 0

@@ -42,7 +42,7 @@ KERNELS = ("quadratic", "cubic", "wendland", "gaussian")
 VISCOSITIES = ("artificial", "laminar", "laminar_sps")
 BOUNDARIES = ("repulsive", "dynamic", "extrapolated")
 FILTERS = ("none", "shepard", "mls")
-SCHEMES = ("predictor_corrector", "verlet", "symplectic")
+SCHEMES = ("predictor_corrector", "verlet", "symplectic", "leapfrog")
 LATTICES = ("sc", "bcc", "hex")
 PADDLE_TYPES = ("none", "piston", "flap", "prescribed")
 CONTROLS = ("none", "absorbing")
@@ -143,14 +143,14 @@ class Physics:
     density_diffusion: str = spec("none", doc="delta-SPH density diffusion (Molteni & Colagrossi 2009)",
                                   choices=("none", "molteni"))
     delta: float = spec(0.1, doc="delta-SPH coefficient", ge=0.0)
-    precision: str = spec("double", doc="arithmetic of the pair loop: double, or mixed (partner data, kernel, pair terms and their sums in single precision, the state and the time integration in double; about 1.5x faster; in a domain at most 8192 particle spacings long)", choices=("double", "mixed"))
+    precision: str = spec("auto", doc="arithmetic of the pair loop: mixed (partner data, kernel, pair terms and their sums in single precision, the state and the time integration in double; for domains at most 8192 particle spacings long), double, or auto (mixed where the domain allows it, else double)", choices=("auto", "double", "mixed"))
 
 
 @dataclass
 class Time:
     """Time stepping and output intervals."""
     t_end: float = spec(10.0, unit="s", doc="simulated time", gt=0.0)
-    scheme: str = spec("predictor_corrector", doc="time integration", choices=SCHEMES)
+    scheme: str = spec("leapfrog", doc="time integration: leapfrog (position Verlet, one rate evaluation per step, the midpoint's velocity and density predicted with the rates of the step before), predictor_corrector (SPHysics, two evaluations per step), symplectic (two evaluations), verlet (SPHysics, one evaluation, a first-order step every verlet_every steps)", choices=SCHEMES)
     cfl: float = spec(0.2, doc="CFL number", gt=0.0, le=1.0)
     dt_initial: float = spec(1.0e-4, unit="s", doc="first time step (and the fixed one if variable_dt is false)", gt=0.0)
     variable_dt: bool = spec(True, doc="variable time step (Monaghan & Kos 1999)")
@@ -539,7 +539,9 @@ def _check_absorber(pa: Paddle, src: str) -> None:
 def _check_precision(ph: Physics, extent: float, src: str) -> None:
     """The single-precision pair loop holds positions within the domain in single precision:
     their rounding (2^-24 of the domain's size) stays under 1e-3 dp up to 8192 particle
-    spacings (2^13)."""
+    spacings (2^13).  "auto" is resolved here: mixed within that bound, double beyond it."""
+    if ph.precision == "auto":
+        ph.precision = "mixed" if extent <= 8192 else "double"
     if ph.precision == "mixed" and extent > 8192:
         raise InputError(f'"mixed" needs a domain at most 8192 particle spacings long (here {extent:.0f})',
                          src, key="physics.precision")

@@ -53,6 +53,7 @@ def save(run, path: str | Path) -> Path:
         "probes": _jsonable(probes), "series_flushed": series_meta,
         "writer": {"n_snap": run.writer.n_snap if run.writer is not None else 0},
         "n_particles": int(eng.ps.n),
+        "wall_time": run.wall_time(),
     }
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as fh:
@@ -116,6 +117,7 @@ def restore(run, state: dict, arrays: dict[str, np.ndarray]) -> None:
     run.dt = float(state["dt"])
     run.next_snapshot = float(state["next_snapshot"])
     run.n_snapshots = int(state["n_snapshots"])
+    run.wall_before = float(state.get("wall_time", 0.0))
     for name, ctl in run.controllers.items():
         ctl.restore(state["controllers"].get(name, {}))
     probes = dict(state["probes"])

@@ -184,6 +184,15 @@ def _build_parser() -> argparse.ArgumentParser:
     b.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case key in every measurement (repeatable), e.g. physics.precision=mixed")
     b.add_argument("--json", help="write the results as JSON")
+    b.add_argument("--run", metavar="CASE",
+                   help="time whole runs of CASE (a TOML case or a deck) from a developed state: "
+                        "each repeat continues a checkpoint taken at --develop seconds for --tmax "
+                        "seconds with `pysph-driver run --restart`, probes, paddle and output and all")
+    b.add_argument("--dp", type=_positive_float, help="--run: particle spacing (overrides particles.dp)")
+    b.add_argument("--tmax", type=_positive_float, help="--run: seconds of flume time timed (default 1)")
+    b.add_argument("--develop", type=_positive_float, default=5.0,
+                   help="--run: flume time of the developed state (default 5 s, after the wave ramp)")
+    b.add_argument("--state-dir", help="--run: where developed states are kept (default runs/bench)")
     return p
 
 
@@ -469,6 +478,15 @@ def _sigterm_interrupts() -> None:
 
 
 def _cmd_bench(args) -> int:
+    if args.run:
+        from .bench import run_main
+        overrides = list(args.set)
+        if args.dp is not None:
+            overrides.append(f"particles.dp={args.dp!r}")
+        case = load_any_case(args.run, overrides)      # bad input: the one-line error, before any run
+        if args.threads and len(args.threads) > 1:
+            raise InputError("--run takes one thread count", "--threads")
+        return run_main(args, case, overrides)
     from .bench import main as bench_main
     return bench_main(args)
 

@@ -9,6 +9,7 @@ index in the original (generated) order.
 from __future__ import annotations
 
 import logging
+import math
 import time as _time
 from dataclasses import dataclass
 
@@ -24,7 +25,7 @@ KERNEL_CODES = {"gaussian": 1, "quadratic": 2, "cubic": 3, "wendland": 5}
 VISC_CODES = {"artificial": 1, "laminar": 2, "laminar_sps": 3}
 BC_CODES = {"repulsive": 1, "dynamic": 2, "extrapolated": 3}
 FILTER_CODES = {"none": 0, "shepard": 1, "mls": 2}
-SCHEME_CODES = {"predictor_corrector": 1, "verlet": 2, "symplectic": 3}
+SCHEME_CODES = {"predictor_corrector": 1, "verlet": 2, "symplectic": 3, "leapfrog": 4}
 
 
 def _core():
@@ -63,6 +64,7 @@ class Engine:
         self._kin_mid = np.zeros((6, max(self.n_groups, 1)), order="F")
         self._kin_end = np.zeros((6, max(self.n_groups, 1)), order="F")
         self._fx = np.zeros(max(self.n_groups, 1))
+        self._x1, self._z1 = np.zeros(1), np.zeros(1)      # free_surface_at
         self._fz = np.zeros(max(self.n_groups, 1))
         self.step_number = 0
         self.time = 0.0
@@ -182,6 +184,13 @@ class Engine:
             self._api.api_free_surface(xs.size, xs, out)
         out[out < -1e29] = np.nan
         return out
+
+    def free_surface_at(self, x: float) -> float:
+        """free_surface at one x, as a float (the absorbing paddle's gauge, every step)."""
+        self._x1[0] = x
+        self._api.api_free_surface(1, self._x1, self._z1)
+        z = float(self._z1[0])
+        return math.nan if z < -1e29 else z
 
     def group_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Force per unit width (N/m) on every group (index order), from the last step."""

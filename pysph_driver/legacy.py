@@ -141,6 +141,8 @@ def deck_to_dict(deck: Deck) -> dict:
         ph["nu"] = deck.viscosity_value
     if deck.filter_every:
         ph["filter_every"] = deck.filter_every
+    # double whatever the deck's precision answer: a deck is run to reproduce SPHysics
+    ph["precision"] = "double"
     if deck.boundary == 1:
         ph["wall_viscosity"] = deck.wall_viscosity or 0.0
     else:

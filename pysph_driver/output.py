@@ -50,15 +50,36 @@ def _fortran_e(v: float, width: int = 16, digits: int = 8) -> str:
     return f"{s:>{width}}"
 
 
+def _fortran_e_column(v: np.ndarray, width: int = 16, digits: int = 8) -> list[str]:
+    """_fortran_e of every value of v, with the same arithmetic done on the whole column (a
+    snapshot's PART file has 7 values per particle: formatted one by one they cost more
+    than the time steps between two snapshots of a small deck)."""
+    v = np.asarray(v, dtype=float)
+    finite = np.isfinite(v)
+    a = np.where(finite, np.abs(v), 1.0)
+    nz = a != 0.0
+    with np.errstate(divide="ignore"):
+        exp = np.where(nz, np.floor(np.log10(np.where(nz, a, 1.0))) + 1, 0).astype(np.int64)
+    mant = np.where(nz & finite, v / 10.0 ** exp, 0.0)
+    over = nz & (np.round(np.abs(mant), digits) >= 1.0)
+    mant = np.where(over, mant / 10.0, mant)
+    exp = exp + over
+    dig = np.rint(np.abs(mant) * 10 ** digits).astype(np.int64)
+    out = []
+    for ok, neg, d, e in zip(finite.tolist(), (mant < 0).tolist(), dig.tolist(), exp.tolist()):
+        s = f"{'-' if neg else ''}0.{d:0{digits}d}E{e:+03d}" if ok else "NaN"
+        out.append(s.rjust(width))
+    return out
+
+
 def write_part_file(path: Path, snap: dict[str, np.ndarray]) -> None:
     """SPHysics PART/IPART/EPART: one particle a line, boundary particles first,
     7 columns E16.8: x z u w rho p mass."""
     kind = snap["kind"]
     order = np.concatenate([np.flatnonzero(kind != 0), np.flatnonzero(kind == 0)])
-    cols = [snap[k][order] for k in ("x", "z", "u", "w", "rho", "p", "mass")]
+    cols = [_fortran_e_column(snap[k][order]) for k in ("x", "z", "u", "w", "rho", "p", "mass")]
     with open(path, "w") as fh:
-        for row in zip(*cols):
-            fh.write("".join(_fortran_e(float(v)) for v in row) + "\n")
+        fh.write("".join("".join(row) + "\n" for row in zip(*cols)))
 
 
 def read_part_file(path: Path) -> np.ndarray:

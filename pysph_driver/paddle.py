@@ -88,7 +88,11 @@ class _PistonBase:
         docs/validation.md, irregular waves)."""
         return self.gauge_offset + self.gauge_spacing * np.arange(self.gauge_count)
 
-    def gauge_positions(self) -> np.ndarray:
+    def gauge_positions(self) -> np.ndarray | float:
+        """x of the absorption gauge(s) now: a float for one gauge (the time loop asks every
+        step, where a numpy array costs more than the rest of the controller), else the strip."""
+        if self.gauge_count == 1:
+            return self.x_rest + self.x + self.gauge_offset
         return self.x_rest + self.x + self.gauge_offsets()
 
     def _target_at_gauges(self, t: float) -> float:

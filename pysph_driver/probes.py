@@ -105,18 +105,23 @@ class Probes:
         xs = self._paddle_gauges()
         if xs is None:
             return math.nan
+        if isinstance(xs, float):        # one gauge: the time loop's case, without numpy
+            return self.engine.free_surface_at(xs) - self.paddle_zero
         # a strip of gauges: their mean (NaN if one is dry: the absorber then holds its last eta_R)
         return float(np.mean(self.engine.free_surface(xs))) - self.paddle_zero
 
-    def _paddle_gauges(self) -> np.ndarray | None:
+    def _paddle_gauges(self) -> np.ndarray | float | None:
         """x of the paddle's absorption gauge(s) now: None without a gauge (gauge_position()
-        None, as a flap's), else the strip of gauge_positions() if the controller has one,
-        else its one gauge_position()."""
+        None, as a flap's), else the strip of gauge_positions() if the controller has one
+        (a float for one gauge), else its one gauge_position()."""
         xg = None if self.paddle is None else self.paddle.gauge_position()
         if xg is None:
             return None
         strip = getattr(self.paddle, "gauge_positions", None)
-        return np.array([xg], dtype=float) if strip is None else np.asarray(strip(), dtype=float)
+        if strip is None:
+            return float(xg)
+        xs = strip()
+        return float(xs) if isinstance(xs, float) else np.asarray(xs, dtype=float)
 
     def after_step(self, dt: float) -> None:
         """Integrate the overtopping discharge over the step just taken."""

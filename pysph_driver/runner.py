@@ -132,6 +132,7 @@ class Run:
         self.next_snapshot = 0.0
         self.n_snapshots = 0
         self.wall_start = _time.perf_counter()
+        self.wall_before = 0.0      # wall time of the run before its last restart
         self._last_checkpoint_wall = self.wall_start
         self.stop_requested = False
 
@@ -189,6 +190,10 @@ class Run:
         run.writer.truncate(int(state["writer"]["n_snap"]), state["series_flushed"])
         return run
 
+    def wall_time(self) -> float:
+        """Wall time of the whole run so far, over all its restarts (s)."""
+        return self.wall_before + _time.perf_counter() - self.wall_start
+
     def _checkpoint_due(self) -> bool:
         out = self.case.output
         if self.out_dir is None:
@@ -237,9 +242,12 @@ class Run:
                                    f"{self.case.time.dt_floor:.1e} s) at t = {t:.5f} s, step {self.step_number}")
         self.dt = dt_next
 
-    def run(self, t_end: float | None = None, callback: Callable | None = None) -> RunResult:
+    def run(self, t_end: float | None = None, callback: Callable | None = None,
+            checkpoint_at_end: bool = False) -> RunResult:
         """Run to t_end (default: the case's time.t_end).  callback(run) is called after each
-        snapshot.  Instabilities stop the run with status 'unstable' and keep the output."""
+        snapshot.  Instabilities stop the run with status 'unstable' and keep the output.
+        With checkpoint_at_end, a completed run leaves its checkpoint (to continue it with
+        a later t_end)."""
         t_end = self.case.time.t_end if t_end is None else t_end
         status, message = "completed", "run completed"
         if self.engine.step_number == 0 and self.engine.time == 0.0:
@@ -277,7 +285,9 @@ class Run:
             message = (f"run went unstable at t = {self.engine.time:.5f} s, step "
                        f"{self.engine.step_number + 1}: {exc}")
             log.error(message)
-        wall = _time.perf_counter() - self.wall_start
+        if checkpoint_at_end and status == "completed" and self.out_dir is not None:
+            self.write_checkpoint()
+        wall = self.wall_time()
         stats = self.engine.statistics()
         if self.writer is not None:
             self.writer.finish(status, message, {

@@ -1,5 +1,5 @@
 """Wave generation and active absorption in the flume: the wave train's height and period,
-mixed against double precision, the energy left after the end wall's reflection with and
+mixed against double precision, the leapfrog against the predictor-corrector, the energy left after the end wall's reflection with and
 without the absorbing paddle, and the paddle gauge on still water.
 
 Coarse versions (dp = H/5) that fit in the test suite; generation at dp = H/10 and the
@@ -20,7 +20,8 @@ H, T, D = 0.10, 1.3, 0.266
 
 
 def flat_flume(length: float, dp: float, control: str, t_end: float, extra_wave: str = "",
-               gauges=(2.0,), height: float = H, period: float = T, precision: str = "double") -> str:
+               gauges=(2.0,), height: float = H, period: float = T, precision: str = "double",
+               scheme: str = "leapfrog") -> str:
     return f"""
 name = "flat_flume"
 [flume]
@@ -42,6 +43,7 @@ filter_every = 30
 filter_zones = [[{length - 0.4}, {length + 0.1}, -0.1, 0.5]]
 [time]
 t_end = {t_end}
+scheme = "{scheme}"
 probe_interval = 0.01
 snapshot_interval = 1.0
 [paddle]
@@ -70,7 +72,8 @@ def _gauge_record(text: str) -> tuple[str, str, np.ndarray, np.ndarray]:
 # Coarse runs (dp = H/5), side by side on the two cores: generation in a 5.6 m flume (the
 # front reflected at its end, at the group velocity, is back at x = 0.6 m after 8.8 s, when
 # the run ends; wave 6 has passed by 8.5 s) and the absorption experiment in a 3 m flume
-# with a fixed and with an absorbing paddle, the last also in mixed precision up to 3.9 s.
+# with a fixed and with an absorbing paddle, the last also in mixed precision and with the
+# predictor-corrector up to 3.9 s.
 GEN_GAUGES = (0.6,)
 ABS_GAUGES = tuple(round(0.2 + 0.1 * i, 2) for i in range(27))      # 0.2 ... 2.8 m
 ABS_WINDOW = (6 * T, 7 * T)      # 7.8-9.1 s: every reflected wave has been back at the paddle
@@ -85,7 +88,9 @@ def coarse_runs():
              "fixed": flat_flume(3.0, 0.02, "none", 7 * T, extra_wave=stop, gauges=ABS_GAUGES),
              "absorbing": flat_flume(3.0, 0.02, "absorbing", 7 * T, extra_wave=stop, gauges=ABS_GAUGES),
              "absorbing_mixed": flat_flume(3.0, 0.02, "absorbing", MIXED_END, extra_wave=stop, gauges=ABS_GAUGES,
-                                           precision="mixed")}
+                                           precision="mixed"),
+             "absorbing_pc": flat_flume(3.0, 0.02, "absorbing", MIXED_END, extra_wave=stop, gauges=ABS_GAUGES,
+                                        scheme="predictor_corrector")}
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {name: pool.submit(_gauge_record, text) for name, text in texts.items()}
         out = {name: f.result() for name, f in futures.items()}
@@ -115,6 +120,27 @@ def test_generation_height_and_period_coarse(coarse_runs):
         heights, periods = waves_3_to_6(eta[:, i], t)
         assert heights.mean() == pytest.approx(H, rel=0.10), (x, heights)
         assert periods.mean() == pytest.approx(T, rel=0.01), (x, periods)
+
+
+def _records_agree(ra, rb, end: float) -> float:
+    """rms difference of two gauge records up to `end`, over the rms of the first."""
+    (_, _, ta, ea), (_, _, tb, eb) = ra, rb
+    tu = np.arange(0.0, end, 0.01)
+    a = np.column_stack([np.interp(tu, ta, ea[:, i]) for i in range(ea.shape[1])])
+    b = np.column_stack([np.interp(tu, tb, eb[:, i]) for i in range(eb.shape[1])])
+    assert not np.array_equal(a, b)          # the two runs are not the same arithmetic
+    return float(np.sqrt(np.mean((a - b) ** 2)) / np.sqrt(np.mean(a ** 2)))
+
+
+def test_leapfrog_train_matches_predictor_corrector(coarse_runs):
+    """The default leapfrog (one rate evaluation per step) against the predictor-corrector
+    (two), double precision, the 3 m flume up to the end of the train window: the same
+    criteria as mixed against double (energy over 2.6-3.9 s within 8 %, records within
+    0.3 of their rms)."""
+    lf = _wave_energy(coarse_runs["absorbing"], TRAIN_WINDOW)
+    pc = _wave_energy(coarse_runs["absorbing_pc"], TRAIN_WINDOW)
+    assert lf == pytest.approx(pc, rel=0.08), (lf, pc)
+    assert _records_agree(coarse_runs["absorbing_pc"], coarse_runs["absorbing"], MIXED_END) < 0.3
 
 
 def test_mixed_precision_train_matches_double(coarse_runs):
