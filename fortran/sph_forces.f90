@@ -16,6 +16,7 @@ module sph_forces
   use sph_eos, only: tait_density
   use sph_viscosity, only: sps_update_stress
   use sph_neighbours, only: nl, nl_start, nl_nsph, MAX_LIST
+  !$ use omp_lib, only: omp_get_thread_num, omp_get_num_threads
   implicit none
   private
   public :: compute_rates, forces_setup, forces_memory, MAX_NEIGHBOURS
@@ -137,7 +138,7 @@ contains
     integer, intent(out) :: status
     character(len=*), intent(out) :: message
     real(dp) :: amax2, cmax, sigma
-    integer :: i, worst
+    integer :: i, worst, tid, nt, ilo, ihi
     logical :: sps, mixed
     status = 0
     message = ''
@@ -149,7 +150,7 @@ contains
     if (cfg%boundary == BC_REPULSIVE) call repulsive_setup()
     sps = (cfg%viscosity == VISC_LAMINAR_SPS)
     mixed = (cfg%pair_precision == PRECISION_MIXED)
-    !$omp parallel
+    !$omp parallel private(tid, nt, ilo, ihi) reduction(max: amax2, cmax, sigma, worst)
     !$omp do schedule(static)
     do i = 1, ps%n
       if (mixed) then                           ! single-precision records only
@@ -175,19 +176,26 @@ contains
       end if
     end do
     !$omp end do
-    ! static, like the O(N) loops of the step: each thread takes the block of particles (in
-    ! cell order, so a compact region) whose state it has just updated, and reads its
-    ! partners mostly from its own caches (docs/performance.md: dynamic chunks made the
-    ! two-thread figures jump between two levels)
-    !$omp do schedule(static) reduction(max: amax2, cmax, sigma, worst)
-    do i = 1, ps%n
+    ! The pair loop in one contiguous block of particles per thread (in cell order, so a
+    ! compact region whose state the thread has mostly just updated), the blocks cut so
+    ! that each holds the same number of list entries: the work of a particle follows its
+    ! list, and in a developed flume the particles beside the structure and the walls have
+    ! longer lists and more terms than those in the open flume (equal blocks of particles
+    ! kept one thread waiting for the other 12-14 % of the step).  Which thread computes a
+    ! particle changes nothing in its sums.
+    tid = 0
+    nt = 1
+    !$ tid = omp_get_thread_num()
+    !$ nt = omp_get_num_threads()
+    ilo = work_split(tid, nt)
+    ihi = work_split(tid + 1, nt)
+    do i = ilo + 1, ihi
       if (mixed) then
         call particle_rates_mixed(i, amax2, cmax, sigma, worst)
       else
         call particle_rates(i, amax2, cmax, sigma, worst)
       end if
     end do
-    !$omp end do
     !$omp end parallel
     if (worst > 0) then
       status = 3
@@ -207,6 +215,34 @@ contains
       dt_sound = dt_force
     end if
   end subroutine compute_rates
+
+  !> The particle before which thread t of nt starts its block of the pair loop: the
+  !> smallest k with W(k) >= t W(n) / nt, W(k) = OWN_WORK k + (list entries of particles
+  !> 1..k), by bisection on the lists' offsets (0 for t = 0, n for t = nt).
+  integer function work_split(t, nt) result(k)
+    integer, intent(in) :: t, nt
+    integer, parameter :: OWN_WORK = 16       ! a particle's own work, in list entries
+    real(dp) :: target
+    integer :: lo, hi, mid
+    if (t <= 0) then
+      k = 0; return
+    end if
+    if (t >= nt) then
+      k = ps%n; return
+    end if
+    target = real(t, dp) / real(nt, dp) * (real(OWN_WORK, dp) * ps%n + real(nl_start(ps%n + 1), dp))
+    lo = 0
+    hi = ps%n
+    do while (lo < hi)
+      mid = (lo + hi) / 2
+      if (real(OWN_WORK, dp) * mid + real(nl_start(mid + 1), dp) >= target) then
+        hi = mid
+      else
+        lo = mid + 1
+      end if
+    end do
+    k = lo
+  end function work_split
 
   !> Rates of one particle.  Its Verlet list holds the SPH partners (fluid, and dynamic
   !> boundary particles) and then the repulsive wall partners.  The data of the SPH partners
