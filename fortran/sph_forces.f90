@@ -44,27 +44,31 @@ module sph_forces
   ! rec_sps(1:3, i) = (xx, xz, zz), padded to 4 values.
   integer, parameter :: NREC = 8
   interface
-    !> rec(:, idx(k)) -> (x, z, u, w, rho, p, m, c)(k) and r2(k), k = 1..n, the squared
-    !> distance from (xi, zi), m(k) = 0 unless 1e-18 <= r2(k) < r2max (sph_gather.c)
-    subroutine sph_gather_partners(n, idx, rec, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c) &
-        bind(C, name='sph_gather_partners')
+    !> rec(:, idx(k)) -> (x, z, u, w, rho, p, m, c)(k), r2(k) the squared distance from
+    !> (xi, zi) and jdx(k) = idx(k), k = 1..n, m(k) = 0 unless 1e-18 <= r2(k) < r2max (kept
+    !> counts the others); then padded to a multiple of the vector length with partners
+    !> that add nothing (zero mass, index self); returns the padded length (sph_gather.c)
+    integer(c_int) function sph_gather_partners(n, idx, rec, self, xi, zi, r2max, kept, jdx, r2, &
+        x, z, u, w, rho, p, m, c) bind(C, name='sph_gather_partners')
       import :: c_int, c_double
-      integer(c_int), value :: n
+      integer(c_int), value :: n, self
       integer(c_int), intent(in) :: idx(*)
       real(c_double), intent(in) :: rec(*)
       real(c_double), value :: xi, zi, r2max
+      integer(c_int), intent(out) :: kept, jdx(*)
       real(c_double), intent(out) :: r2(*), x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
-    end subroutine sph_gather_partners
+    end function sph_gather_partners
     !> sph_gather_partners from the single-precision records (sph_gather.c)
-    subroutine sph_gather_partners_sp(n, idx, rec, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c) &
-        bind(C, name='sph_gather_partners_sp')
+    integer(c_int) function sph_gather_partners_sp(n, idx, rec, self, xi, zi, r2max, kept, jdx, r2, &
+        x, z, u, w, rho, p, m, c) bind(C, name='sph_gather_partners_sp')
       import :: c_int, c_float
-      integer(c_int), value :: n
+      integer(c_int), value :: n, self
       integer(c_int), intent(in) :: idx(*)
       real(c_float), intent(in) :: rec(*)
       real(c_float), value :: xi, zi, r2max
+      integer(c_int), intent(out) :: kept, jdx(*)
       real(c_float), intent(out) :: r2(*), x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
-    end subroutine sph_gather_partners_sp
+    end function sph_gather_partners_sp
     !> rec_sps_sp(1:3, idx(k)) -> (a, b, c)(k) in single precision (sph_gather.c)
     subroutine sph_gather_records3_sp(n, idx, rec, a, b, c) bind(C, name='sph_gather_records3_sp')
       import :: c_int, c_float
@@ -279,18 +283,20 @@ contains
     rho = rec_sp(5, i); p = rec_sp(6, i); m = rec_sp(7, i); c = rec_sp(8, i)
   end subroutine own_record_sp
 
-  subroutine gather_partners_dp(n, idx, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c)
-    integer, intent(in) :: n, idx(*)
+  subroutine gather_partners_dp(n, idx, self, xi, zi, r2max, kept, ns, jdx, r2, x, z, u, w, rho, p, m, c)
+    integer, intent(in) :: n, idx(*), self
     real(dp), intent(in) :: xi, zi, r2max
+    integer, intent(out) :: kept, ns, jdx(*)
     real(dp), intent(out) :: r2(*), x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
-    call sph_gather_partners(n, idx, rec, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c)
+    ns = sph_gather_partners(n, idx, rec, self, xi, zi, r2max, kept, jdx, r2, x, z, u, w, rho, p, m, c)
   end subroutine gather_partners_dp
 
-  subroutine gather_partners_sp(n, idx, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c)
-    integer, intent(in) :: n, idx(*)
+  subroutine gather_partners_sp(n, idx, self, xi, zi, r2max, kept, ns, jdx, r2, x, z, u, w, rho, p, m, c)
+    integer, intent(in) :: n, idx(*), self
     real(sp), intent(in) :: xi, zi, r2max
+    integer, intent(out) :: kept, ns, jdx(*)
     real(sp), intent(out) :: r2(*), x(*), z(*), u(*), w(*), rho(*), p(*), m(*), c(*)
-    call sph_gather_partners_sp(n, idx, rec_sp, xi, zi, r2max, r2, x, z, u, w, rho, p, m, c)
+    ns = sph_gather_partners_sp(n, idx, rec_sp, self, xi, zi, r2max, kept, jdx, r2, x, z, u, w, rho, p, m, c)
   end subroutine gather_partners_sp
 
   subroutine own_sps_dp(i, xx, xz, zz)

@@ -114,17 +114,22 @@ void sph_scan_cells(int j1, int j2, int i, double xi, double zi, double r2max, c
 }
 
 /* The SPH partners of the particle at (xi, zi): their 8-field records (x, z, u, w, rho, p,
-   m, c) into the buffers, their squared distances into r2, and a zero mass for those
-   outside 1e-18 <= r^2 < r2max (beyond the kernel's support, or coincident), so that they
-   add nothing to the pair loop's sums.  With AVX2 four records are loaded as 4-wide
-   vectors and transposed in registers (unpack + 128-bit permute), and the distances are
-   computed from the transposed x and z while they are in registers. */
-void sph_gather_partners(int n, const int *idx, const double *rec, double xi, double zi, double r2max,
-                         double *r2, double *x, double *z, double *u, double *w, double *rho,
-                         double *p, double *m, double *c)
+   m, c) into the buffers, their squared distances into r2, their indices into jdx, and a
+   zero mass for those outside 1e-18 <= r^2 < r2max (beyond the kernel's support, or
+   coincident), so that they add nothing to the pair loop's sums; *kept counts the others.
+   The buffers are then padded to a multiple of the vector length (4 doubles) with partners
+   that add nothing either (zero mass, zero distance vector, rho = 1, r^2 = r2max, index
+   self), so that the pair loop's vectorised loops have no scalar remainder, which cost
+   about a tenth of the loop for lists of 20-30 partners; the padded length is returned.
+   The buffers need n + 4 entries.  With AVX2 four records are loaded as 4-wide vectors
+   and transposed in registers (unpack + 128-bit permute), and the distances are computed
+   from the transposed x and z while they are in registers. */
+int sph_gather_partners(int n, const int *idx, const double *rec, int self, double xi, double zi,
+                        double r2max, int *kept, int *jdx, double *r2, double *x, double *z,
+                        double *u, double *w, double *rho, double *p, double *m, double *c)
 {
     double *const out[8] = {x, z, u, w, rho, p, m, c};
-    int k = 0;
+    int k = 0, cnt = 0;
 #ifdef __AVX2__
     const __m256d vxi = _mm256_set1_pd(xi), vzi = _mm256_set1_pd(zi);
     const __m256d vmax = _mm256_set1_pd(r2max), vmin = _mm256_set1_pd(1.0e-18);
@@ -148,6 +153,8 @@ void sph_gather_partners(int n, const int *idx, const double *rec, double xi, do
         f[6] = _mm256_and_pd(f[6], keep);
         for (int q = 0; q < 8; q++) _mm256_storeu_pd(out[q] + k, f[q]);
         _mm256_storeu_pd(r2 + k, d2);
+        _mm_storeu_si128((__m128i *)(jdx + k), _mm_loadu_si128((const __m128i *)(idx + k)));
+        cnt += __builtin_popcount((unsigned)_mm256_movemask_pd(keep));
     }
 #endif
     for (; k < n; k++) {
@@ -155,8 +162,17 @@ void sph_gather_partners(int n, const int *idx, const double *rec, double xi, do
         double dx = xi - r[0], dz = zi - r[1], d = dx * dx + dz * dz;
         for (int f = 0; f < 8; f++) out[f][k] = r[f];
         r2[k] = d;
-        if (!(d < r2max && d >= 1.0e-18)) m[k] = 0.0;
+        jdx[k] = idx[k];
+        if (!(d < r2max && d >= 1.0e-18)) m[k] = 0.0; else cnt++;
     }
+    *kept = cnt;
+    cnt = n;
+    for (; cnt % 4 != 0; cnt++) {
+        x[cnt] = xi; z[cnt] = zi; u[cnt] = 0.0; w[cnt] = 0.0;
+        rho[cnt] = 1.0; p[cnt] = 0.0; m[cnt] = 0.0; c[cnt] = 0.0;
+        r2[cnt] = r2max; jdx[cnt] = self;
+    }
+    return cnt;
 }
 
 /* the 4-field records whose first three fields are kept (the SPS stresses xx, xz, zz) */
@@ -167,15 +183,15 @@ void sph_gather_records3(int n, const int *idx, const double *rec, double *a, do
 }
 
 /* physics.precision = "mixed": sph_gather_partners from single-precision records of 8
-   floats (32 bytes; x, z relative to the domain's corner, u, w, rho, p, m, c); with AVX2
-   eight records are loaded as 8-wide vectors and transposed in registers (unpack, shuffle,
-   128-bit permute). */
-void sph_gather_partners_sp(int n, const int *idx, const float *rec, float xi, float zi, float r2max,
-                            float *r2, float *x, float *z, float *u, float *w, float *rho, float *p,
-                            float *m, float *c)
+   floats (32 bytes; x, z relative to the domain's corner, u, w, rho, p, m, c), padded to a
+   multiple of 8 (the buffers need n + 8 entries); with AVX2 eight records are loaded as
+   8-wide vectors and transposed in registers (unpack, shuffle, 128-bit permute). */
+int sph_gather_partners_sp(int n, const int *idx, const float *rec, int self, float xi, float zi,
+                           float r2max, int *kept, int *jdx, float *r2, float *x, float *z,
+                           float *u, float *w, float *rho, float *p, float *m, float *c)
 {
     float *const out[8] = {x, z, u, w, rho, p, m, c};
-    int k = 0;
+    int k = 0, cnt = 0;
 #ifdef __AVX2__
     const __m256 vxi = _mm256_set1_ps(xi), vzi = _mm256_set1_ps(zi);
     const __m256 vmax = _mm256_set1_ps(r2max), vmin = _mm256_set1_ps(1.0e-18f);
@@ -202,6 +218,8 @@ void sph_gather_partners_sp(int n, const int *idx, const float *rec, float xi, f
         f[6] = _mm256_and_ps(f[6], keep);
         for (int q = 0; q < 8; q++) _mm256_storeu_ps(out[q] + k, f[q]);
         _mm256_storeu_ps(r2 + k, d2);
+        _mm256_storeu_si256((__m256i *)(jdx + k), _mm256_loadu_si256((const __m256i *)(idx + k)));
+        cnt += __builtin_popcount((unsigned)_mm256_movemask_ps(keep));
     }
 #endif
     for (; k < n; k++) {
@@ -209,8 +227,17 @@ void sph_gather_partners_sp(int n, const int *idx, const float *rec, float xi, f
         float dx = xi - r[0], dz = zi - r[1], d = dx * dx + dz * dz;
         for (int f = 0; f < 8; f++) out[f][k] = r[f];
         r2[k] = d;
-        if (!(d < r2max && d >= 1.0e-18f)) m[k] = 0.0f;
+        jdx[k] = idx[k];
+        if (!(d < r2max && d >= 1.0e-18f)) m[k] = 0.0f; else cnt++;
     }
+    *kept = cnt;
+    cnt = n;
+    for (; cnt % 8 != 0; cnt++) {
+        x[cnt] = xi; z[cnt] = zi; u[cnt] = 0.0f; w[cnt] = 0.0f;
+        rho[cnt] = 1.0f; p[cnt] = 0.0f; m[cnt] = 0.0f; c[cnt] = 0.0f;
+        r2[cnt] = r2max; jdx[cnt] = self;
+    }
+    return cnt;
 }
 
 /* the 4-float records whose first three fields are kept (the SPS stresses, "mixed"); with

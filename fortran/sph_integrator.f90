@@ -67,7 +67,7 @@ contains
       if (cfg%scheme == SCHEME_PREDICTOR_CORRECTOR) then
         call corrector_update(dt, wall_density)
       else
-        call symplectic_update(dt, wall_density)
+        call symplectic_update(dt, wall_density, xsph=.false.)
       end if
       if (ng > 0) call move_groups(ng, kin_end, 0.5_dp * dt)
       call refresh_pressure()
@@ -92,7 +92,7 @@ contains
       if (ng > 0) call move_groups(ng, kin_mid, 0.5_dp * dt)
       call refresh_pressure()
       call rates_now(status, message); if (status /= 0) return
-      call leapfrog_update(dt, wall_density)
+      call symplectic_update(dt, wall_density, xsph=.true.)
       if (ng > 0) call move_groups(ng, kin_end, 0.5_dp * dt)
       call refresh_pressure()
       last_dt_force = dt_force
@@ -123,6 +123,12 @@ contains
     end if
 
     call check_state(status, message)
+    ! the grid brought up to date at the step's end, so that the gauges and probes read
+    ! between steps find it current instead of sorting (same sorts at the same positions:
+    ! the absorbing paddle's gauge did the same check before each step)
+    if (status == 0) then
+      if (grid_needs_sort()) call grid_sort()
+    end if
   end subroutine take_step
 
   !> phi = phi^n + tau * dphi/dt for fluid (and wall density on wall-density steps); with
@@ -190,22 +196,34 @@ contains
   end subroutine corrector_update
 
   !> Symplectic corrector (SPHysics): v^(n+1) = v^n + dt a*, x^(n+1) = x^n + dt/2 (v^n + v^(n+1)),
-  !> rho^(n+1) = rho^n (2 - eps dt)/(2 + eps dt) with eps = -(drho/dt)*/rho*.
-  subroutine symplectic_update(dt, wall_density)
+  !> rho^(n+1) = rho^n (2 - eps dt)/(2 + eps dt) with eps = -(drho/dt)*/rho*.  With xsph (the
+  !> leapfrog's corrector) the midpoint's XSPH correction joins the positions:
+  !> x^(n+1) += dt (v_hat - v)^(n+1/2).
+  subroutine symplectic_update(dt, wall_density, xsph)
     real(dp), intent(in) :: dt
     logical, intent(in) :: wall_density
+    logical, intent(in) :: xsph
     integer :: i
-    real(dp) :: eps
-    !$omp parallel do private(eps) schedule(static)
+    real(dp) :: eps, dux, dwx
+    !$omp parallel do private(eps, dux, dwx) schedule(static)
     do i = 1, ps%n
       select case (ps%kind(i))
       case (FLUID)
+        dux = 0.0_dp; dwx = 0.0_dp
+        if (xsph) then
+          dux = ps%ux(i) - ps%u(i)
+          dwx = ps%wx(i) - ps%w(i)
+        end if
         eps = -ps%drho(i) / ps%rho(i)
         ps%rho(i) = ps%rho0(i) * (2.0_dp - eps * dt) / (2.0_dp + eps * dt)
         ps%u(i) = ps%u0(i) + dt * ps%ax(i)
         ps%w(i) = ps%w0(i) + dt * ps%az(i)
         ps%x(i) = ps%x0(i) + 0.5_dp * dt * (ps%u0(i) + ps%u(i))
         ps%z(i) = ps%z0(i) + 0.5_dp * dt * (ps%w0(i) + ps%w(i))
+        if (xsph) then
+          ps%x(i) = ps%x(i) + dt * dux
+          ps%z(i) = ps%z(i) + dt * dwx
+        end if
       case (FIXED_BOUNDARY, MOVING_BOUNDARY)
         if (wall_density) then
           eps = -ps%drho(i) / ps%rho(i)
@@ -216,36 +234,6 @@ contains
     end do
     !$omp end parallel do
   end subroutine symplectic_update
-
-  !> The leapfrog's corrector: the symplectic one, with XSPH (the midpoint's v_hat - v) in
-  !> the positions: x^(n+1) = x^n + dt/2 (v^n + v^(n+1)) + dt (v_hat - v)^(n+1/2).
-  subroutine leapfrog_update(dt, wall_density)
-    real(dp), intent(in) :: dt
-    logical, intent(in) :: wall_density
-    integer :: i
-    real(dp) :: eps, dux, dwx
-    !$omp parallel do private(eps, dux, dwx) schedule(static)
-    do i = 1, ps%n
-      select case (ps%kind(i))
-      case (FLUID)
-        dux = ps%ux(i) - ps%u(i)
-        dwx = ps%wx(i) - ps%w(i)
-        eps = -ps%drho(i) / ps%rho(i)
-        ps%rho(i) = ps%rho0(i) * (2.0_dp - eps * dt) / (2.0_dp + eps * dt)
-        ps%u(i) = ps%u0(i) + dt * ps%ax(i)
-        ps%w(i) = ps%w0(i) + dt * ps%az(i)
-        ps%x(i) = ps%x0(i) + 0.5_dp * dt * (ps%u0(i) + ps%u(i)) + dt * dux
-        ps%z(i) = ps%z0(i) + 0.5_dp * dt * (ps%w0(i) + ps%w(i)) + dt * dwx
-      case (FIXED_BOUNDARY, MOVING_BOUNDARY)
-        if (wall_density) then
-          eps = -ps%drho(i) / ps%rho(i)
-          ps%rho(i) = ps%rho0(i) * (2.0_dp - eps * dt) / (2.0_dp + eps * dt)
-          if (cfg%dbc_clamp) ps%rho(i) = max(ps%rho(i), cfg%rho_ref)
-        end if
-      end select
-    end do
-    !$omp end parallel do
-  end subroutine leapfrog_update
 
   !> Verlet (SPHysics): x^(n+1) = x^n + dt v_hat^n + dt^2/2 a^n; v^(n+1) = v^(n-1) + 2 dt a^n,
   !> every N-th step (and the first) v^(n+1) = v^n + dt a^n.  x0/u0/w0/rho0 hold step n-1.

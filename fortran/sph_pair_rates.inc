@@ -13,9 +13,9 @@
     real(wp) :: r2s(LB), fs(LB), ws(LB), vols(LB)
     real(wp) :: xs(LB), zs(LB), us(LB), wsv(LB), rhos(LB), ps_(LB)
     real(wp) :: ms(LB), css(LB), txs(LB), txzs(LB), tzs(LB)
-    integer :: jw(LB)
+    integer :: jw(LB), jdx(LB)
     real(dp) :: rxw(LB), rzw(LB), r2w(LB), fw(LB), wwall(LB)
-    integer :: ns, nw, nl0, ntot, k, j, ki
+    integer :: ns, nk, nw, nl0, ntot, k, j, ki
     real(wp) :: xi, zi, ui, wi, rhoi, pi_, ci, mi, h, eta2, four_h2, irhoi2
     real(wp) :: rx, rz, dvx, dvz, vr, mj, fk, pfac, mu, pij, lam, c_av, c_lam
     real(wp) :: ax, az, drho, sig, uxs, wxs, dudx, dudz, dwdx, dwdz, volj, rhobar
@@ -46,18 +46,21 @@
 
     nl0 = nl_start(i)
     ntot = nl_start(i + 1) - nl0
-    ns = nl_nsph(i)
     if (ntot >= MAX_LIST - 1) worst = max(worst, i)     ! the list was cut: clumping
 
     ! ---- gather the SPH partners' records into contiguous buffers, with their squared
     !      distances and zero mass for the partners beyond 2h (or coincident), so that they
-    !      add nothing (sph_gather.c)
-    call gather_partners(ns, nl(nl0 + 1:nl0 + ns), xi, zi, four_h2, r2s, xs, zs, us, wsv, rhos, ps_, ms, css)
-    if (sps) call gather_sps(ns, nl(nl0 + 1:nl0 + ns), txs, txzs, tzs)
+    !      add nothing, and pad them to whole vectors with partners that add nothing either,
+    !      so that the loops below have no scalar remainder (sph_gather.c): ns entries, nk
+    !      of them within 2h
+    call gather_partners(nl_nsph(i), nl(nl0 + 1:nl0 + nl_nsph(i)), i, xi, zi, four_h2, nk, ns, jdx, &
+                         r2s, xs, zs, us, wsv, rhos, ps_, ms, css)
+    if (nk > MAX_NEIGHBOURS) worst = max(worst, i)
+    if (sps) call gather_sps(ns, jdx, txs, txzs, tzs)
 
     ! ---- wall partners within 2h (repulsive boundaries)
     nw = 0
-    do k = ns + 1, ntot
+    do k = nl_nsph(i) + 1, ntot
       j = nl(nl0 + k)
       rxd = ps%x(i) - ps%x(j)
       rzd = ps%z(i) - ps%z(j)
@@ -69,9 +72,6 @@
 
     ! ---- the kernel's F and W
     call kernel_tables(cfg%kernel, h, ns, r2s, fs, ws)
-    if (ns > MAX_NEIGHBOURS) then
-      if (count(ms(1:ns) > 0.0_wp) > MAX_NEIGHBOURS) worst = max(worst, i)
-    end if
 
     ! Wall-tangential gradient correction next to repulsive walls.  Their single layer of
     ! particles leaves the fluid's kernel support truncated, so fluid beside a vertical
@@ -277,7 +277,7 @@
       c_diff = real(2.0_wp * cfg%delta * h * cfg%c0, wp)
       !$omp simd private(j) reduction(+: drho)
       do k = 1, ns
-        j = nl(nl0 + k)
+        j = jdx(k)
         drho = drho + c_diff * (rhoi - rhos(k)) * fs(k) * r2s(k) / (r2s(k) + eta2) &
                       * (ms(k) * merge(1.0_wp, 0.0_wp, ps%kind(j) == FLUID)) / rhos(k)
       end do

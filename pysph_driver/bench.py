@@ -55,8 +55,10 @@ def case_path(name: str) -> Path:
 
 
 def default_steps(n: int) -> int:
-    """Steps per repeat: about 2e6 particle-steps (10 to 200 steps)."""
-    return int(min(200, max(10, 2.0e6 / n)))
+    """Steps per repeat: about 2e7 particle-steps (50 to 2000 steps), so that each repeat
+    spans a few neighbour-list rebuilds at every size (with 10 steps, whether one rebuild
+    fell inside a repeat moved the figure by a third)."""
+    return int(min(2000, max(50, 2.0e7 / n)))
 
 
 def spacing_for(name: str, n_fluid: int) -> float:
@@ -267,7 +269,7 @@ def _timed_run(state_dir: Path, work: Path, case_file: str, overrides: list[str]
                "us_per_particle_step": 1e6 * wall / (steps * n),
                "engine_us_per_particle_step": 1e6 * engine / (steps * n),
                "outside_share": 1.0 - engine / wall,
-               "code_version": str(f.attrs.get("code_version", "")), "cpu": str(f.attrs.get("cpu", ""))}
+               "cpu": str(f.attrs.get("cpu", ""))}
     shutil.rmtree(work, ignore_errors=True)
     return out
 
@@ -294,9 +296,12 @@ def run_main(args, case, overrides: list[str]) -> int:
           f"{threads} thread(s), from t = {t0:.3f} s to {t0 + duration:.3f} s", flush=True)
     print(f"{'repeat':>6} {'steps':>7} {'wall (s)':>9} {'us/particle-step':>16} {'engine':>7} {'outside':>8}",
           flush=True)
+    from .provenance import code_version
     results = []
+    timing_code = code_version()     # the code that times (run.h5 names the one that developed)
     for k in range(getattr(args, "repeats", REPEATS)):
         r = _timed_run(state_dir, base / f"timed_{os.getpid()}", case_file, overrides, t0 + duration, threads)
+        r["code_version"] = timing_code
         results.append(r)
         print(f"{k + 1:>6d} {r['steps']:>7d} {r['wall_time']:>9.2f} {r['us_per_particle_step']:>16.3f} "
               f"{r['engine_us_per_particle_step']:>7.3f} {100 * r['outside_share']:>7.1f}%", flush=True)

@@ -13,6 +13,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from .bench import DEVELOP_TIME
 from .errors import EngineError, FlumeError, InputError
 
 log = logging.getLogger("pysph_driver")
@@ -190,7 +191,7 @@ def _build_parser() -> argparse.ArgumentParser:
                         "seconds with `pysph-driver run --restart`, probes, paddle and output and all")
     b.add_argument("--dp", type=_positive_float, help="--run: particle spacing (overrides particles.dp)")
     b.add_argument("--tmax", type=_positive_float, help="--run: seconds of flume time timed (default 1)")
-    b.add_argument("--develop", type=_positive_float, default=5.0,
+    b.add_argument("--develop", type=_positive_float, default=DEVELOP_TIME,
                    help="--run: flume time of the developed state (default 5 s, after the wave ramp)")
     b.add_argument("--state-dir", help="--run: where developed states are kept (default runs/bench)")
     return p

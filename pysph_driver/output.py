@@ -33,42 +33,44 @@ from .provenance import code_version, cpu_model
 log = logging.getLogger(__name__)
 
 
-def _fortran_e(v: float, width: int = 16, digits: int = 8) -> str:
-    """Fortran Ew.d formatting: 0.ddddddddE+xx, right-aligned in `width` characters."""
-    if not np.isfinite(v):
-        return f"{'NaN':>{width}}"
-    if v == 0.0:
-        mant, exp = 0.0, 0
-    else:
-        exp = int(np.floor(np.log10(abs(v)))) + 1
-        mant = v / 10.0 ** exp
-        if round(abs(mant), digits) >= 1.0:
-            mant /= 10.0
-            exp += 1
-    sign = "-" if mant < 0 else ""
-    s = f"{sign}0.{int(round(abs(mant) * 10 ** digits)):0{digits}d}E{'+' if exp >= 0 else '-'}{abs(exp):02d}"
-    return f"{s:>{width}}"
+_E_WIDTH = 16          # SPHysics writes PART files in Fortran's E16.8
+_E_DIGITS = 8
 
 
-def _fortran_e_column(v: np.ndarray, width: int = 16, digits: int = 8) -> list[str]:
-    """_fortran_e of every value of v, with the same arithmetic done on the whole column (a
-    snapshot's PART file has 7 values per particle: formatted one by one they cost more
-    than the time steps between two snapshots of a small deck)."""
-    v = np.asarray(v, dtype=float)
+def _fortran_e_bytes(v: np.ndarray) -> np.ndarray:
+    """Fortran E16.8 of every value of v (0.ddddddddE+xx, right-aligned in 16 characters),
+    as an (n, 16) array of ASCII codes built with whole-column arithmetic: a snapshot's PART
+    file has 7 values per particle, and formatted one by one they cost more than the time
+    steps between two snapshots of a small deck.  Non-finite values read NaN; exponents
+    beyond two digits are formatted one by one."""
+    v = np.asarray(v, dtype=float).ravel()
+    out = np.full((v.size, _E_WIDTH), ord(" "), dtype=np.uint8)
     finite = np.isfinite(v)
-    a = np.where(finite, np.abs(v), 1.0)
+    a = np.where(finite, np.abs(v), 0.0)
     nz = a != 0.0
     with np.errstate(divide="ignore"):
         exp = np.where(nz, np.floor(np.log10(np.where(nz, a, 1.0))) + 1, 0).astype(np.int64)
-    mant = np.where(nz & finite, v / 10.0 ** exp, 0.0)
-    over = nz & (np.round(np.abs(mant), digits) >= 1.0)
+    mant = np.where(nz, a / 10.0 ** exp, 0.0)
+    over = nz & (np.round(mant, _E_DIGITS) >= 1.0)      # 0.999999999 rounds up to 0.1E+1
     mant = np.where(over, mant / 10.0, mant)
     exp = exp + over
-    dig = np.rint(np.abs(mant) * 10 ** digits).astype(np.int64)
-    out = []
-    for ok, neg, d, e in zip(finite.tolist(), (mant < 0).tolist(), dig.tolist(), exp.tolist()):
-        s = f"{'-' if neg else ''}0.{d:0{digits}d}E{e:+03d}" if ok else "NaN"
-        out.append(s.rjust(width))
+    dig = np.rint(mant * 10 ** _E_DIGITS).astype(np.int64)
+    w = _E_WIDTH
+    for k in range(_E_DIGITS):                               # the mantissa's digits
+        out[:, w - 4 - _E_DIGITS + k] = ord("0") + (dig // 10 ** (_E_DIGITS - 1 - k)) % 10
+    out[:, w - 6 - _E_DIGITS] = ord("0")
+    out[:, w - 5 - _E_DIGITS] = ord(".")
+    out[:, w - 4] = ord("E")
+    out[:, w - 3] = np.where(exp >= 0, ord("+"), ord("-"))
+    ae = np.abs(exp)
+    out[:, w - 2] = ord("0") + (ae // 10) % 10
+    out[:, w - 1] = ord("0") + ae % 10
+    out[:, w - 7 - _E_DIGITS] = np.where(finite & (v < 0) & (dig > 0), ord("-"), ord(" "))
+    out[~finite] = np.frombuffer(f"{'NaN':>{w}}".encode(), dtype=np.uint8)
+    for i in np.flatnonzero(finite & (ae > 99)):           # three-digit exponents
+        e = int(exp[i])
+        text = f"{'-' if v[i] < 0 else ''}0.{int(dig[i]):0{_E_DIGITS}d}E{e:+03d}"
+        out[i] = np.frombuffer(text.rjust(w)[-w:].encode(), dtype=np.uint8)
     return out
 
 
@@ -77,9 +79,13 @@ def write_part_file(path: Path, snap: dict[str, np.ndarray]) -> None:
     7 columns E16.8: x z u w rho p mass."""
     kind = snap["kind"]
     order = np.concatenate([np.flatnonzero(kind != 0), np.flatnonzero(kind == 0)])
-    cols = [_fortran_e_column(snap[k][order]) for k in ("x", "z", "u", "w", "rho", "p", "mass")]
-    with open(path, "w") as fh:
-        fh.write("".join("".join(row) + "\n" for row in zip(*cols)))
+    fields = ("x", "z", "u", "w", "rho", "p", "mass")
+    lines = np.empty((order.size, len(fields) * _E_WIDTH + 1), dtype=np.uint8)
+    for k, name in enumerate(fields):
+        lines[:, k * _E_WIDTH:(k + 1) * _E_WIDTH] = _fortran_e_bytes(snap[name][order])
+    lines[:, -1] = ord("\n")
+    with open(path, "wb") as fh:
+        fh.write(lines.tobytes())
 
 
 def read_part_file(path: Path) -> np.ndarray:

@@ -96,9 +96,10 @@ def test_neighbour_scan_caps_a_full_list(libs):
 
 
 @pytest.mark.parametrize("single", [False, True])
-def test_gather_transposes_records_and_masks_the_support(libs, single):
+def test_gather_transposes_records_masks_the_support_and_pads(libs, single):
     rng = np.random.default_rng(11 + single)
     ftype, ctype = (np.float32, ctypes.c_float) if single else (np.float64, ctypes.c_double)
+    lanes = 8 if single else 4
     npart, n = 300, 61                           # 61: whole vectors and a remainder
     rec = rng.uniform(0.5, 1.5, (npart, 8)).astype(ftype)       # x, z, u, w, rho, p, m, c
     idx = rng.choice(np.arange(1, npart + 1), n, replace=False).astype(np.int32)
@@ -106,19 +107,35 @@ def test_gather_transposes_records_and_masks_the_support(libs, single):
     r2max = ftype(0.2)
     idx[5] = 300
     rec[299, :2] = (xi, zi)                      # a coincident partner: masked too
+    self_index = 7
     results = {}
     for name, lib in libs.items():
-        bufs = [np.zeros(n + 8, ftype) for _ in range(9)]        # r2 and the 8 fields
+        bufs = [np.full(n + 8, -7.0, ftype) for _ in range(9)]  # r2 and the 8 fields
+        jdx = np.zeros(n + 8, np.int32)
+        kept = ctypes.c_int(-1)
         fn = lib.sph_gather_partners_sp if single else lib.sph_gather_partners
-        fn(ctypes.c_int(n), _ptr(idx, ctypes.c_int), _ptr(np.ascontiguousarray(rec.ravel()), ctype),
-           ctype(xi), ctype(zi), ctype(r2max), *[_ptr(b, ctype) for b in bufs])
-        results[name] = [b[:n] for b in bufs]
+        fn.restype = ctypes.c_int
+        padded = fn(ctypes.c_int(n), _ptr(idx, ctypes.c_int), _ptr(np.ascontiguousarray(rec.ravel()), ctype),
+                    ctypes.c_int(self_index), ctype(xi), ctype(zi), ctype(r2max), ctypes.byref(kept),
+                    _ptr(jdx, ctypes.c_int), *[_ptr(b, ctype) for b in bufs])
+        results[name] = (padded, kept.value, jdx, bufs)
     part = rec[idx - 1]
     r2 = (xi - part[:, 0]) ** 2 + (zi - part[:, 1]) ** 2
     inside = (r2 < r2max) & (r2 >= 1e-18)
     assert 5 < inside.sum() < n - 5 and not inside[5]
-    for name, (r2_c, *fields) in results.items():
-        np.testing.assert_allclose(r2_c, r2, rtol=1e-6 if single else 1e-14, atol=0, err_msg=name)
+    for name, (padded, kept, jdx, (r2_c, *fields)) in results.items():
+        # the listed partners: transposed, the ones outside the support with zero mass
+        assert kept == inside.sum(), name
+        assert np.array_equal(jdx[:n], idx), name
+        np.testing.assert_allclose(r2_c[:n], r2, rtol=1e-6 if single else 1e-14, atol=0, err_msg=name)
         for f in range(8):
             want = np.where(inside, part[:, 6], 0) if f == 6 else part[:, f]
-            assert np.array_equal(fields[f], want), (name, f)
+            assert np.array_equal(fields[f][:n], want), (name, f)
+        # then padded to whole vectors with partners that add nothing: zero mass, a zero
+        # distance vector, a finite density and kernel argument, the particle's own index
+        assert padded == -(-n // lanes) * lanes, name
+        pad = slice(n, padded)
+        assert np.all(fields[6][pad] == 0) and np.all(fields[4][pad] > 0), name
+        assert np.all(fields[0][pad] == xi) and np.all(fields[1][pad] == zi), name
+        assert np.all(r2_c[pad] == r2max) and np.all(jdx[pad] == self_index), name
+        assert np.all(fields[0][padded:] == -7.0), name                 # nothing beyond
