@@ -55,10 +55,11 @@ def case_path(name: str) -> Path:
 
 
 def default_steps(n: int) -> int:
-    """Steps per repeat: about 2e7 particle-steps (50 to 2000 steps), so that each repeat
+    """Steps per repeat: about 2e7 particle-steps, 50 to 400 steps, so that each repeat
     spans a few neighbour-list rebuilds at every size (with 10 steps, whether one rebuild
-    fell inside a repeat moved the figure by a third)."""
-    return int(min(2000, max(50, 2.0e7 / n)))
+    fell inside a repeat moved the figure by a third) and the coarsest dam break is timed
+    before its surge reaches the wall (about 1200 steps)."""
+    return int(min(400, max(50, 2.0e7 / n)))
 
 
 def spacing_for(name: str, n_fluid: int) -> float:
