@@ -23,6 +23,8 @@
     real(wp) :: wtx, wtz, gt, gn, gp, rt
     real(wp) :: txi, txzi, tzi, rsum, dinv, d2, rj2, dall
     real(wp) :: sw, spw, srw, gax, gaz, wk, pi_irhoi2
+    real(wp) :: hs0, hs1
+    real(wp), parameter :: tiny_c2 = 1.0e-20_wp   ! padding partners have c = 0
     real(dp) :: rxd, rzd, r2d, fxw, fzw, a2, pw, pten, hd, eta2d
     logical :: fluid_i, repulsive, sps, corrected, wall_visc
 
@@ -272,13 +274,25 @@
     end if
 
     ! ---- density diffusion (delta-SPH, Molteni & Colagrossi 2009), fluid pairs only:
-    !      D_i = 2 delta h c0 sum_j (rho_i - rho_j) F_ij r^2/(r^2 + eta^2) V_j
-    if (cfg%diffusion == DIFFUSION_MOLTENI .and. fluid_i) then
+    !      D_i = 2 delta h c0 sum_j (rho_i - rho_j) F_ij r^2/(r^2 + eta^2) V_j,
+    !      and the same with the hydrostatic part of rho_i - rho_j taken out (Fourtakas et al.
+    !      2019).  That part is the integral of the hydrostatic gradient
+    !      d rho/dz = -rho g / c^2 between the two particles, by the trapezoidal rule:
+    !        rho_i^H - rho_j^H = g (z_j - z_i) (rho_i/c_i^2 + rho_j/c_j^2) / 2,
+    !      which agrees with the paper's rho0 ((1 + rho0 g (z_j - z_i)/B)^(1/gamma) - 1) to
+    !      first order in z_j - z_i, is exact to second order in a Tait hydrostatic column
+    !      (the paper's form leaves a second-order rest that drains mass, since it is not odd
+    !      in z_j - z_i), and keeps the term antisymmetric, so that it conserves mass.
+    if (cfg%diffusion /= DIFFUSION_NONE .and. fluid_i) then
       c_diff = real(2.0_wp * cfg%delta * h * cfg%c0, wp)
+      hs1 = 0.0_wp
+      if (cfg%diffusion == DIFFUSION_FOURTAKAS) hs1 = real(0.5_dp * cfg%g, wp)
+      hs0 = rhoi / (ci * ci)
       !$omp simd private(j) reduction(+: drho)
       do k = 1, ns
         j = jdx(k)
-        drho = drho + c_diff * (rhoi - rhos(k)) * fs(k) * r2s(k) / (r2s(k) + eta2) &
+        drho = drho + c_diff * ((rhoi - rhos(k)) - hs1 * (zs(k) - zi) * (hs0 + rhos(k) / (css(k) * css(k) + tiny_c2))) &
+                      * fs(k) * r2s(k) / (r2s(k) + eta2) &
                       * (ms(k) * merge(1.0_wp, 0.0_wp, ps%kind(j) == FLUID)) / rhos(k)
       end do
     end if

@@ -13,7 +13,7 @@ module sph_state
   public :: BC_REPULSIVE, BC_DYNAMIC, BC_EXTRAPOLATED
   public :: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
   public :: SCHEME_PREDICTOR_CORRECTOR, SCHEME_VERLET, SCHEME_SYMPLECTIC, SCHEME_LEAPFROG
-  public :: DIFFUSION_NONE, DIFFUSION_MOLTENI
+  public :: DIFFUSION_NONE, DIFFUSION_MOLTENI, DIFFUSION_FOURTAKAS
   public :: PRECISION_DOUBLE, PRECISION_MIXED
   public :: MAX_ZONES, MAX_GROUPS
 
@@ -26,7 +26,9 @@ module sph_state
   integer, parameter :: SCHEME_PREDICTOR_CORRECTOR = 1, SCHEME_VERLET = 2, SCHEME_SYMPLECTIC = 3
   ! position Verlet with one rate evaluation per step (sph_integrator.take_step)
   integer, parameter :: SCHEME_LEAPFROG = 4
-  integer, parameter :: DIFFUSION_NONE = 0, DIFFUSION_MOLTENI = 1
+  ! DIFFUSION_FOURTAKAS: the delta-SPH term of Molteni & Colagrossi (2009) with the
+  ! hydrostatic density difference of each pair taken out (Fourtakas et al. 2019)
+  integer, parameter :: DIFFUSION_NONE = 0, DIFFUSION_MOLTENI = 1, DIFFUSION_FOURTAKAS = 2
   ! PRECISION_MIXED: the pair loop (partner data, kernel, pair terms and their sums) in single
   ! precision, the state and the time integration in double (physics.precision)
   integer, parameter :: PRECISION_DOUBLE = 0, PRECISION_MIXED = 1

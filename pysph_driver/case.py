@@ -140,8 +140,8 @@ class Physics:
     filter_every: int = spec(30, doc="steps between filter passes", ge=1)
     filter_zones: list = spec(factory=list, unit="m",
                               doc="boxes [[xmin, xmax, zmin, zmax], ...] where the filter acts (empty = everywhere)")
-    density_diffusion: str = spec("none", doc="delta-SPH density diffusion (Molteni & Colagrossi 2009)",
-                                  choices=("none", "molteni"))
+    density_diffusion: str = spec("none", doc="density diffusion of fluid pairs: molteni (delta-SPH, Molteni & Colagrossi 2009) or fourtakas (the same with each pair's hydrostatic density difference taken out, Fourtakas et al. 2019, so that it leaves a hydrostatic column as it is)",
+                                  choices=("none", "molteni", "fourtakas"))
     delta: float = spec(0.1, doc="delta-SPH coefficient", ge=0.0)
     precision: str = spec("auto", doc="arithmetic of the pair loop: mixed (partner data, kernel, pair terms and their sums in single precision, the state and the time integration in double; for domains at most 8192 particle spacings long), double, or auto (mixed where the domain allows it, else double)", choices=("auto", "double", "mixed"))
 

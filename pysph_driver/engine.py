@@ -24,6 +24,7 @@ log = logging.getLogger(__name__)
 KERNEL_CODES = {"gaussian": 1, "quadratic": 2, "cubic": 3, "wendland": 5}
 VISC_CODES = {"artificial": 1, "laminar": 2, "laminar_sps": 3}
 BC_CODES = {"repulsive": 1, "dynamic": 2, "extrapolated": 3}
+DIFFUSION_CODES = {"none": 0, "molteni": 1, "fourtakas": 2}
 FILTER_CODES = {"none": 0, "shepard": 1, "mls": 2}
 SCHEME_CODES = {"predictor_corrector": 1, "verlet": 2, "symplectic": 3, "leapfrog": 4}
 
@@ -93,7 +94,7 @@ class Engine:
         cfg.n_filter_zones = 0
         for k, zone in enumerate(ph.filter_zones, start=1):
             self._check(self._api.api_set_zone(k, *map(float, zone)), "filter zone")
-        cfg.diffusion = 1 if ph.density_diffusion == "molteni" else 0
+        cfg.diffusion = DIFFUSION_CODES[ph.density_diffusion]
         cfg.pair_precision = 1 if ph.precision == "mixed" else 0
         cfg.delta = ph.delta
         cfg.verlet_every = tm.verlet_every

@@ -100,3 +100,27 @@ def test_moving_wall_particles_carry_their_acceleration():
     assert np.max(np.abs(ps.ax[moving] - a_target)) < 0.01 * amplitude, (ps.ax[moving].mean(), a_target)
     assert np.max(np.abs(ps.az[moving])) < 1e-9
     assert np.all(ps.ax[fixed] == 0.0) and np.all(ps.az[fixed] == 0.0)
+
+
+def test_fourtakas_diffusion_leaves_a_hydrostatic_column_alone():
+    """Still water on its Tait-hydrostatic start, particles at rest: the continuity rate is
+    zero, so the density rate is the diffusion term alone.  Molteni & Colagrossi's term
+    diffuses the hydrostatic gradient itself, most where the support is cut (free surface,
+    walls: 46 kg/m^3/s at dp = 0.02 m); with each pair's hydrostatic difference taken out
+    (Fourtakas et al. 2019) the rest is the third-order error of its trapezoidal integral
+    and round-off (0.4 kg/m^3/s).  The term is antisymmetric in each pair, so the fluid's
+    mass rate sum_i V_i D_i vanishes to round-off."""
+    rates = {}
+    for diffusion in ("molteni", "fourtakas"):
+        text = still_water_case("dynamic", dp=0.02, t_end=0.1,
+                                extra=f'density_diffusion = "{diffusion}"\ndelta = 0.1')
+        run = Run(case_from_text(text), threads=2)
+        e = run.engine
+        f = e.kind == 0
+        rates[diffusion] = (np.asarray(e.ps.drho)[f].copy(), e.mass[f] / e.rho[f])
+    molteni = np.abs(rates["molteni"][0]).max()
+    d, vol = rates["fourtakas"]
+    assert molteni > 10.0, molteni
+    assert np.abs(d).max() < 0.02 * molteni, (np.abs(d).max(), molteni)
+    assert abs(np.sum(vol * d)) < 1e-4 * np.sum(vol * np.abs(d)) + 1e-12
+

@@ -3,6 +3,7 @@
 surface, the wall force on hydrostatics, and bad flume input."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -380,8 +381,9 @@ def test_gauge_on_still_water_and_inclined_surface():
         assert abs(l - _expected_surface(e, x, dp)) < 0.25 * dp
     # an inclined surface z = 0.3 + 0.1 (x - 0.5): cut the lattice
     keep = (ps.kind != 0) | (ps.z <= 0.3 + 0.1 * (ps.x - 0.5))
-    for name in ("x", "z", "u", "w", "rho", "mass", "kind", "group", "nx", "nz", "spacing"):
-        setattr(ps, name, getattr(ps, name)[keep])
+    for name in [f.name for f in dataclasses.fields(ps)]:
+        if isinstance(getattr(ps, name), np.ndarray):        # every per-particle field
+            setattr(ps, name, getattr(ps, name)[keep])
     e = Engine(case, ps, threads=2)
     xs = np.linspace(0.15, 0.85, 15)
     lev = e.free_surface(xs)
