@@ -44,6 +44,7 @@ core_sources = files(
   'fortran/sph_state.f90',
   'fortran/sph_neighbours.f90',
   'fortran/sph_boundaries.f90',
+  'fortran/sph_mdbc.f90',
   'fortran/sph_viscosity.f90',
   'fortran/sph_forces.f90',
   'fortran/sph_filter.f90',

@@ -55,14 +55,14 @@ contains
     ps%n = n
     allocate(ps%x(n), ps%z(n), ps%u(n), ps%w(n), ps%rho(n), ps%p(n), ps%mass(n))
     allocate(ps%kind(n), ps%group(n), ps%id(n))
-    allocate(ps%xref(n), ps%zref(n), ps%nx(n), ps%nz(n), ps%nxref(n), ps%nzref(n), ps%spacing(n))
+    allocate(ps%xref(n), ps%zref(n), ps%nx(n), ps%nz(n), ps%nxref(n), ps%nzref(n), ps%spacing(n), ps%wall_depth(n))
     allocate(ps%ax(n), ps%az(n), ps%drho(n), ps%ux(n), ps%wx(n), ps%fx(n), ps%fz(n))
     allocate(ps%x0(n), ps%z0(n), ps%u0(n), ps%w0(n), ps%rho0(n))
     allocate(ps%sxx(n), ps%sxz(n), ps%szz(n), ps%txx(n), ps%txz(n), ps%tzz(n), ps%cs(n))
     ps%x = 0; ps%z = 0; ps%u = 0; ps%w = 0; ps%rho = cfg%rho_ref; ps%p = 0; ps%mass = 0
     ps%kind = FLUID; ps%group = 0
     ps%id = [(k, k = 0, n - 1)]
-    ps%xref = 0; ps%zref = 0; ps%nx = 0; ps%nz = 0; ps%nxref = 0; ps%nzref = 0; ps%spacing = 0
+    ps%xref = 0; ps%zref = 0; ps%nx = 0; ps%nz = 0; ps%nxref = 0; ps%nzref = 0; ps%spacing = 0; ps%wall_depth = 0
     ps%ax = 0; ps%az = 0; ps%drho = 0; ps%ux = 0; ps%wx = 0; ps%fx = 0; ps%fz = 0
     ps%x0 = 0; ps%z0 = 0; ps%u0 = 0; ps%w0 = 0; ps%rho0 = 0
     ps%sxx = 0; ps%sxz = 0; ps%szz = 0; ps%txx = 0; ps%txz = 0; ps%tzz = 0; ps%cs = 0
@@ -73,7 +73,7 @@ contains
   subroutine release()
     if (allocated(ps%x)) then
       deallocate(ps%x, ps%z, ps%u, ps%w, ps%rho, ps%p, ps%mass, ps%kind, ps%group, ps%id)
-      deallocate(ps%xref, ps%zref, ps%nx, ps%nz, ps%nxref, ps%nzref, ps%spacing)
+      deallocate(ps%xref, ps%zref, ps%nx, ps%nz, ps%nxref, ps%nzref, ps%spacing, ps%wall_depth)
       deallocate(ps%ax, ps%az, ps%drho, ps%ux, ps%wx, ps%fx, ps%fz)
       deallocate(ps%x0, ps%z0, ps%u0, ps%w0, ps%rho0)
       deallocate(ps%sxx, ps%sxz, ps%szz, ps%txx, ps%txz, ps%tzz, ps%cs)
@@ -122,8 +122,11 @@ contains
     if (cfg%viscosity < VISC_ARTIFICIAL .or. cfg%viscosity > VISC_LAMINAR_SPS) then
       call fail(status, 1, 'unknown viscosity treatment'); return
     end if
-    if (cfg%boundary < BC_REPULSIVE .or. cfg%boundary > BC_EXTRAPOLATED) then
+    if (cfg%boundary < BC_REPULSIVE .or. cfg%boundary > BC_MDBC) then
       call fail(status, 1, 'unknown boundary condition'); return
+    end if
+    if (cfg%wall_slip /= SLIP_FREE .and. cfg%wall_slip /= SLIP_NO) then
+      call fail(status, 1, 'unknown wall slip condition'); return
     end if
     if (cfg%scheme < SCHEME_PREDICTOR_CORRECTOR .or. cfg%scheme > SCHEME_LEAPFROG) then
       call fail(status, 1, 'unknown time-stepping scheme'); return
@@ -312,7 +315,7 @@ contains
   subroutine api_memory(bytes)
     real(dp), intent(out) :: bytes
     bytes = 0.0_dp
-    if (allocated(ps%x)) bytes = real(ps%n, dp) * (33.0_dp * 8.0_dp + 3.0_dp * 4.0_dp)
+    if (allocated(ps%x)) bytes = real(ps%n, dp) * (34.0_dp * 8.0_dp + 3.0_dp * 4.0_dp)
     bytes = bytes + grid_memory() + forces_memory() + filter_memory()
   end subroutine api_memory
 

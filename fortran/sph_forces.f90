@@ -14,6 +14,7 @@ module sph_forces
   use sph_kernels, only: kernel_tables
   use sph_boundaries, only: repulsive_setup, repulsive_acceleration, wall_viscosity_acceleration
   use sph_eos, only: tait_density
+  use sph_mdbc, only: mdbc_wall_density, mdbc_u, mdbc_w
   use sph_viscosity, only: sps_update_stress
   use sph_neighbours, only: nl, nl_start, nl_nsph, MAX_LIST
   !$ use omp_lib, only: omp_get_thread_num, omp_get_num_threads
@@ -152,6 +153,7 @@ contains
     worst = 0
     call forces_setup(ps%n)
     if (cfg%boundary == BC_REPULSIVE) call repulsive_setup()
+    if (cfg%boundary == BC_MDBC) call mdbc_wall_density()
     sps = (cfg%viscosity == VISC_LAMINAR_SPS)
     mixed = (cfg%pair_precision == PRECISION_MIXED)
     !$omp parallel private(tid, nt, ilo, ihi) reduction(max: amax2, cmax, sigma, worst)
@@ -160,6 +162,9 @@ contains
       if (mixed) then                           ! single-precision records only
         rec_sp(1, i) = real(ps%x(i) - cfg%xmin, sp); rec_sp(2, i) = real(ps%z(i) - cfg%zmin, sp)
         rec_sp(3, i) = real(ps%u(i), sp); rec_sp(4, i) = real(ps%w(i), sp)
+        if (cfg%boundary == BC_MDBC) then
+          rec_sp(3, i) = real(mdbc_u(i), sp); rec_sp(4, i) = real(mdbc_w(i), sp)
+        end if
         rec_sp(5, i) = real(ps%rho(i), sp); rec_sp(6, i) = real(ps%p(i), sp)
         rec_sp(7, i) = real(ps%mass(i), sp); rec_sp(8, i) = real(ps%cs(i), sp)
         if (sps) then
@@ -170,6 +175,9 @@ contains
         end if
       else
         rec(1, i) = ps%x(i); rec(2, i) = ps%z(i); rec(3, i) = ps%u(i); rec(4, i) = ps%w(i)
+        if (cfg%boundary == BC_MDBC) then
+          rec(3, i) = mdbc_u(i); rec(4, i) = mdbc_w(i)
+        end if
         rec(5, i) = ps%rho(i); rec(6, i) = ps%p(i); rec(7, i) = ps%mass(i); rec(8, i) = ps%cs(i)
         if (sps) then
           rec_sps(1, i) = ps%txx(i) / ps%rho(i)

@@ -51,8 +51,10 @@ contains
 
     dt_next = dt
     ! walls of particle layers (dynamic, extrapolated): density updated only every
-    ! dbc_every steps (SPHysics' ndt_DBCPerform)
-    wall_density = (cfg%boundary /= BC_REPULSIVE) .and. (mod(step_number, max(cfg%dbc_every, 1)) == 0)
+    ! dbc_every steps (SPHysics' ndt_DBCPerform); mDBC sets it at each rate evaluation
+    ! (and, with mDBC, where a particle's ghost node lies in solid)
+    wall_density = (cfg%boundary /= BC_REPULSIVE) .and. (cfg%boundary /= BC_MDBC) .and. &
+                   (mod(step_number, max(cfg%dbc_every, 1)) == 0)
 
     select case (cfg%scheme)
     case (SCHEME_PREDICTOR_CORRECTOR, SCHEME_SYMPLECTIC)
@@ -260,7 +262,7 @@ contains
         end if
         ps%u0(i) = un; ps%w0(i) = wn; ps%rho0(i) = rn
       case (FIXED_BOUNDARY, MOVING_BOUNDARY)
-        if (cfg%boundary /= BC_REPULSIVE) then      ! walls of particle layers
+        if (cfg%boundary /= BC_REPULSIVE .and. cfg%boundary /= BC_MDBC) then      ! walls of particle layers
           rn = ps%rho(i)
           if (first_order) then
             ps%rho(i) = rn + dt * ps%drho(i)

@@ -305,6 +305,7 @@ contains
     call permute_real(ps%xref); call permute_real(ps%zref)
     call permute_real(ps%nx); call permute_real(ps%nz)
     call permute_real(ps%nxref); call permute_real(ps%nzref); call permute_real(ps%spacing)
+    call permute_real(ps%wall_depth)
     call permute_real(ps%ax); call permute_real(ps%az); call permute_real(ps%drho)
     call permute_real(ps%ux); call permute_real(ps%wx)
     call permute_real(ps%fx); call permute_real(ps%fz)

@@ -10,7 +10,8 @@ module sph_state
   public :: particle_set, sph_config, ps, cfg
   public :: FLUID, FIXED_BOUNDARY, MOVING_BOUNDARY, INACTIVE
   public :: VISC_ARTIFICIAL, VISC_LAMINAR, VISC_LAMINAR_SPS
-  public :: BC_REPULSIVE, BC_DYNAMIC, BC_EXTRAPOLATED
+  public :: BC_REPULSIVE, BC_DYNAMIC, BC_EXTRAPOLATED, BC_MDBC
+  public :: SLIP_FREE, SLIP_NO
   public :: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
   public :: SCHEME_PREDICTOR_CORRECTOR, SCHEME_VERLET, SCHEME_SYMPLECTIC, SCHEME_LEAPFROG
   public :: DIFFUSION_NONE, DIFFUSION_MOLTENI, DIFFUSION_FOURTAKAS
@@ -21,7 +22,10 @@ module sph_state
   integer, parameter :: VISC_ARTIFICIAL = 1, VISC_LAMINAR = 2, VISC_LAMINAR_SPS = 3
   ! BC_EXTRAPOLATED: the layers of wall particles of BC_DYNAMIC, whose density is also relaxed
   ! towards the one the fluid around them implies (Adami, Hu & Adams 2012; sph_forces)
-  integer, parameter :: BC_REPULSIVE = 1, BC_DYNAMIC = 2, BC_EXTRAPOLATED = 3
+  ! BC_MDBC: the layers of wall particles of BC_DYNAMIC, whose density is extrapolated from
+  ! the fluid at their ghost nodes at every rate evaluation (English et al. 2022; sph_mdbc)
+  integer, parameter :: BC_REPULSIVE = 1, BC_DYNAMIC = 2, BC_EXTRAPOLATED = 3, BC_MDBC = 4
+  integer, parameter :: SLIP_FREE = 0, SLIP_NO = 1   !< mDBC: the velocity the wall shows the fluid
   integer, parameter :: FILTER_NONE = 0, FILTER_SHEPARD = 1, FILTER_MLS = 2
   integer, parameter :: SCHEME_PREDICTOR_CORRECTOR = 1, SCHEME_VERLET = 2, SCHEME_SYMPLECTIC = 3
   ! position Verlet with one rate evaluation per step (sph_integrator.take_step)
@@ -50,6 +54,7 @@ module sph_state
      real(dp), allocatable :: nx(:), nz(:)      !< unit wall normal (into the fluid), repulsive BC
      real(dp), allocatable :: nxref(:), nzref(:) !< normal at rest (rotated with moving groups)
      real(dp), allocatable :: spacing(:)        !< distance to the neighbouring boundary particles (repulsive BC)
+     real(dp), allocatable :: wall_depth(:)     !< depth behind the wall's face along the normal (mDBC ghost nodes)
      ! rates of change
      real(dp), allocatable :: ax(:), az(:)      !< acceleration (boundary particles: the prescribed one)
      real(dp), allocatable :: drho(:)           !< density rate
@@ -80,6 +85,7 @@ module sph_state
      integer :: verlet_every = 40           !< Verlet: steps between first-order corrections
      integer :: dbc_every = 1               !< dynamic BC: wall density updated every N steps (SPHysics)
      real(dp) :: wall_relaxation = 0.05_dp  !< extrapolated BC: relaxation time of the wall density (s)
+     integer :: wall_slip = SLIP_FREE       !< mDBC: free slip or no slip
      logical :: dbc_clamp = .true.          !< dynamic / extrapolated BC: wall density kept >= rho0 (SPHysics)
      ! physical parameters
      real(dp) :: g = 9.81_dp

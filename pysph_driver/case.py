@@ -40,7 +40,7 @@ def spec(default: Any = dataclasses.MISSING, *, unit: str = "", doc: str = "",
 
 KERNELS = ("quadratic", "cubic", "wendland", "gaussian")
 VISCOSITIES = ("artificial", "laminar", "laminar_sps")
-BOUNDARIES = ("repulsive", "dynamic", "extrapolated")
+BOUNDARIES = ("repulsive", "dynamic", "extrapolated", "mdbc")
 FILTERS = ("none", "shepard", "mls")
 SCHEMES = ("predictor_corrector", "verlet", "symplectic", "leapfrog")
 LATTICES = ("sc", "bcc", "hex")
@@ -111,7 +111,7 @@ class Particles:
     h_coefficient: float = spec(0.92, doc="h = h_coefficient * sqrt(2) * dp (SPHysics: coef sqrt(dx^2 + dz^2))", gt=0.0)
     boundary_spacing: float = spec(1.0, doc="boundary particle spacing in units of dp", gt=0.0, le=2.0)
     max_particles: int = spec(3_000_000, doc="refuse cases whose estimated particle count exceeds this (a typo in dp)", ge=1)
-    wall_layers: int = spec(3, doc="dynamic and extrapolated boundaries: layers of wall particles at the boundary spacing (0 = SPHysics' two staggered layers)", ge=0, le=8)
+    wall_layers: int = spec(3, doc="dynamic, extrapolated and mdbc boundaries: layers of wall particles at the boundary spacing (0 = SPHysics' two staggered layers)", ge=0, le=8)
 
 
 @dataclass
@@ -123,10 +123,11 @@ class Physics:
     nu: float = spec(1.0e-6, unit="m^2/s", doc="kinematic viscosity (laminar, laminar_sps)", ge=0.0)
     sps_cs: float = spec(0.12, doc="Smagorinsky constant (SPS)", ge=0.0)
     sps_ci: float = spec(0.0066, doc="isotropic SPS constant C_I", ge=0.0)
-    boundary: str = spec("repulsive", doc="boundary condition: repulsive (Monaghan & Kos 1999, one layer), dynamic (Dalrymple & Knio 2001, wall density by continuity), extrapolated (the dynamic layers with the pressure extrapolated from the fluid, Adami, Hu & Adams 2012)", choices=BOUNDARIES)
+    boundary: str = spec("repulsive", doc="boundary condition: repulsive (Monaghan & Kos 1999, one layer), dynamic (Dalrymple & Knio 2001, wall density by continuity), extrapolated (the dynamic layers with the pressure extrapolated from the fluid, Adami, Hu & Adams 2012), mdbc (the dynamic layers with each particle's density extrapolated from the fluid at its mirror image through the wall's face, English et al. 2022)", choices=BOUNDARIES)
+    wall_slip: str = spec("free_slip", doc="mdbc boundary: the velocity the wall shows the fluid, mirrored from the fluid's at the ghost node: free_slip (the normal component mirrored about the wall's, the tangential one kept) or no_slip (the whole velocity mirrored about the wall's)", choices=("free_slip", "no_slip"))
     wall_viscosity: float = spec(0.0, unit="m^2/s", doc="repulsive boundary: wall viscosity (SPHysics)", ge=0.0)
     dbc_every: int = spec(1, doc="dynamic boundary: wall density updated every N steps (SPHysics ndt_DBCPerform)", ge=1)
-    dbc_clamp: bool = spec(True, doc="dynamic and extrapolated boundaries: keep wall density >= rho0 (SPHysics)")
+    dbc_clamp: bool = spec(True, doc="dynamic, extrapolated and mdbc boundaries: keep wall density >= rho0 (SPHysics)")
     wall_relaxation: float = spec(0.05, unit="s", doc="extrapolated boundary: time over which the wall density is relaxed towards the one the fluid beside it implies (Adami et al. 2012); short against the wave period, long against the time a particle takes to cross a particle spacing", gt=0.0)
     boundary_hydrostatic: bool = spec(True, doc="dynamic boundary: start wall particles below the still water level with hydrostatic density (SPHysics: correct pressure at boundaries)")
     sound_speed_coefficient: float = spec(10.0, doc="c0 = coefficient * sqrt(g h_swl)", gt=0.0)

@@ -24,8 +24,12 @@ log = logging.getLogger(__name__)
 FORMAT = "pysph-driver checkpoint 1"
 
 PARTICLE_ARRAYS = ("x", "z", "u", "w", "rho", "p", "mass", "kind", "group", "id", "xref", "zref",
-                   "nx", "nz", "nxref", "nzref", "spacing", "ax", "az", "drho", "ux", "wx", "fx",
+                   "nx", "nz", "nxref", "nzref", "spacing", "wall_depth", "ax", "az", "drho", "ux", "wx", "fx",
                    "fz", "x0", "z0", "u0", "w0", "rho0", "sxx", "sxz", "szz", "txx", "txz", "tzz", "cs")
+
+# fields that never change in a run, which checkpoints written before they existed lack: on
+# restart they come from the particles the case builds (in the checkpoint's order, by id)
+FROM_GEOMETRY = ("wall_depth",)
 
 
 def save(run, path: str | Path) -> Path:
@@ -93,7 +97,7 @@ def load(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
         raise InputError("corrupt checkpoint state", str(path)) from None
     if state.get("format") != FORMAT:
         raise InputError("not a pysph-driver checkpoint (unknown format)", str(path))
-    missing = [n for n in PARTICLE_ARRAYS if "ps_" + n not in arrays]
+    missing = [n for n in PARTICLE_ARRAYS if "ps_" + n not in arrays and n not in FROM_GEOMETRY]
     missing += [n for n in ("grid_xs", "grid_zs", "grid_ks") if n not in arrays]
     if missing:
         raise InputError(f"checkpoint lacks the arrays {', '.join(missing)}", str(path))
@@ -107,7 +111,10 @@ def restore(run, state: dict, arrays: dict[str, np.ndarray]) -> None:
         raise InputError(f"the checkpoint has {state['n_particles']} particles, the case builds {eng.ps.n}",
                          "checkpoint")
     for name in PARTICLE_ARRAYS:
-        getattr(eng.ps, name)[:] = arrays["ps_" + name]
+        if "ps_" + name in arrays:
+            getattr(eng.ps, name)[:] = arrays["ps_" + name]
+        else:                       # a field older checkpoints lack: the geometry's own
+            getattr(eng.ps, name)[:] = getattr(run.particles, name)[arrays["ps_id"]]
     # counters first: rebuilding the grid counts as a sort, then the count is put back
     eng.set_counters(state["engine"])
     eng.restore_sort_positions(arrays["grid_xs"], arrays["grid_zs"], arrays["grid_ks"],

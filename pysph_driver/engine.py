@@ -23,8 +23,9 @@ log = logging.getLogger(__name__)
 
 KERNEL_CODES = {"gaussian": 1, "quadratic": 2, "cubic": 3, "wendland": 5}
 VISC_CODES = {"artificial": 1, "laminar": 2, "laminar_sps": 3}
-BC_CODES = {"repulsive": 1, "dynamic": 2, "extrapolated": 3}
+BC_CODES = {"repulsive": 1, "dynamic": 2, "extrapolated": 3, "mdbc": 4}
 DIFFUSION_CODES = {"none": 0, "molteni": 1, "fourtakas": 2}
+SLIP_CODES = {"free_slip": 0, "no_slip": 1}
 FILTER_CODES = {"none": 0, "shepard": 1, "mls": 2}
 SCHEME_CODES = {"predictor_corrector": 1, "verlet": 2, "symplectic": 3, "leapfrog": 4}
 
@@ -100,6 +101,7 @@ class Engine:
         cfg.verlet_every = tm.verlet_every
         cfg.dbc_every = ph.dbc_every
         cfg.dbc_clamp = bool(ph.dbc_clamp)
+        cfg.wall_slip = SLIP_CODES[ph.wall_slip]
         cfg.wall_relaxation = ph.wall_relaxation
         cfg.g = ph.g
         cfg.rho_ref = ph.rho0
@@ -141,6 +143,7 @@ class Engine:
         s.xref[:] = p.x; s.zref[:] = p.z
         s.nx[:] = p.nx; s.nz[:] = p.nz; s.nxref[:] = p.nx; s.nzref[:] = p.nz
         s.spacing[:] = p.spacing
+        s.wall_depth[:] = p.wall_depth
         self._check(self._api.api_initialise(), "initialise")
         # cached numpy views (valid for the life of this allocation)
         self.x, self.z, self.u, self.w = s.x, s.z, s.u, s.w

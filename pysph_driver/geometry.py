@@ -51,6 +51,7 @@ class ParticleSet:
     nx: np.ndarray
     nz: np.ndarray
     spacing: np.ndarray
+    wall_depth: np.ndarray          # boundary particles: depth behind the wall's face (m)
     groups: list[BoundaryGroup] = field(default_factory=list)
     domain: tuple[float, float, float, float] = (0.0, 1.0, 0.0, 1.0)
 
@@ -81,7 +82,7 @@ class _Builder:
         self.dynamic = dynamic
         self.layers = layers          # dynamic boundary: number of particle layers
         self.staggered = staggered    # SPHysics' two staggered layers instead of a lattice
-        self.cols: dict[str, list] = {k: [] for k in ("x", "z", "nx", "nz", "sp", "group", "kind")}
+        self.cols: dict[str, list] = {k: [] for k in ("x", "z", "nx", "nz", "sp", "group", "kind", "inner")}
         self.groups: list[BoundaryGroup] = []
 
     def group(self, name: str, moving: bool = False, pivot=(0.0, 0.0)) -> int:
@@ -92,12 +93,15 @@ class _Builder:
         self.groups.append(g)
         return g.index
 
-    def add(self, x, z, nx, nz, sp, group: int, kind: int) -> None:
+    def add(self, x, z, nx, nz, sp, group: int, kind: int, inner: bool = False) -> None:
+        """Particles of one layer; inner: the layer on the boundary line (the others lie
+        behind it)."""
         n = len(np.atleast_1d(x))
         for key, val in (("x", x), ("z", z), ("nx", nx), ("nz", nz), ("sp", sp)):
             self.cols[key].append(np.broadcast_to(np.asarray(val, float), (n,)).copy())
         self.cols["group"].append(np.full(n, group, np.int32))
         self.cols["kind"].append(np.full(n, kind, np.int32))
+        self.cols["inner"].append(np.full(n, inner, bool))
 
     def polyline(self, pts: list[tuple[float, float]], names: list[str], fluid_left: bool,
                  kind: int = FIXED, closed: bool = False, corner_names: str = "vertical") -> None:
@@ -146,7 +150,7 @@ class _Builder:
                             gi = self.group(names[j])
                 inner.append((x, z, gx, gz, sp, gi))
         arr = np.array(inner, float)
-        self.add(arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], arr[:, 4], 0, kind)
+        self.add(arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], arr[:, 4], 0, kind, inner=True)
         self.cols["group"][-1] = arr[:, 5].astype(np.int32)
         if not self.dynamic:
             return
@@ -236,7 +240,7 @@ class _Builder:
         m = max(1, int(round((z1 - z0) / self.s)))
         sp = (z1 - z0) / m
         ks = np.arange(1 if skip_first else 0, m + 1)
-        self.add(np.full(len(ks), x), z0 + ks * sp, nx, 0.0, sp, group, kind)
+        self.add(np.full(len(ks), x), z0 + ks * sp, nx, 0.0, sp, group, kind, inner=True)
         if not self.dynamic:
             return
         if self.staggered:
@@ -248,7 +252,32 @@ class _Builder:
 
     def arrays(self):
         out = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in self.cols.items()}
+        out["depth"] = _wall_depth(out)
         return out
+
+
+def _wall_depth(b: dict) -> np.ndarray:
+    """Depth of each boundary particle behind the wall's face, along its own normal: the
+    face lies half a boundary spacing in front of the layer on the boundary line (where the
+    fluid's first row stands a spacing away), and a particle of the layers behind is as
+    deep as its distance, along its normal, to the nearest particle of that layer, plus
+    that half spacing.  (mDBC mirrors each particle through the face: docs/methods.md.)"""
+    n = b["x"].size
+    depth = 0.5 * b["sp"].copy() if n else np.zeros(0)
+    inner = np.flatnonzero(b["inner"]) if n else np.zeros(0, int)
+    behind = np.flatnonzero(~b["inner"]) if n else np.zeros(0, int)
+    for lo in range(0, behind.size, 2048):
+        k = behind[lo:lo + 2048]
+        dx = b["x"][inner][None, :] - b["x"][k][:, None]
+        dz = b["z"][inner][None, :] - b["z"][k][:, None]
+        # the nearest particle of the same wall's layer: one whose normal is the particle's
+        # (within 45 degrees), so that a paddle's layers do not measure their depth from the
+        # bed's where the two meet
+        same = (b["nx"][inner][None, :] * b["nx"][k][:, None] + b["nz"][inner][None, :] * b["nz"][k][:, None]) > 0.7
+        q = inner[np.argmin(np.where(same, dx * dx + dz * dz, np.inf), axis=1)]
+        along = (b["x"][q] - b["x"][k]) * b["nx"][k] + (b["z"][q] - b["z"][k]) * b["nz"][k]
+        depth[k] += np.maximum(along, 0.0)
+    return depth
 
 
 def _dedupe(points: np.ndarray, existing: np.ndarray, tol: float) -> np.ndarray:
@@ -303,7 +332,7 @@ def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
     fl, wa, ph = case.flume, case.water, case.physics
     dp = case.particles.dp
     s = case.particles.boundary_spacing * dp
-    dynamic = ph.boundary in ("dynamic", "extrapolated")     # layers of wall particles
+    dynamic = ph.boundary in ("dynamic", "extrapolated", "mdbc")     # layers of wall particles
     staggered = case.particles.wall_layers == 0
     layers = case.particles.wall_layers or 2
     b = _Builder(s, dynamic, layers, staggered)
@@ -359,7 +388,13 @@ def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
         zt = pa.z_top if pa.z_top is not None else fl.height
         pivot = (paddle_x, bed_height(bed, paddle_x) - pa.flap_hinge_depth)
         g = b.group("paddle", moving=True, pivot=pivot)
-        b.column(paddle_x, zb, zt, 1.0, g, MOVING, skip_first=dynamic)
+        if ph.boundary == "mdbc":
+            # mDBC walls do not repel: a gap between the paddle's foot and the bed would let
+            # fluid in, where the wall particles' ghost nodes lie in solid.  The paddle's
+            # layers reach down into the bed's instead (wall-wall pairs are never formed).
+            b.column(paddle_x, zb - layers * s, zt, 1.0, g, MOVING)
+        else:
+            b.column(paddle_x, zb, zt, 1.0, g, MOVING, skip_first=dynamic)
 
     bnd = b.arrays()
     if bnd["x"].size == 0:
@@ -391,6 +426,7 @@ def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
     nxa = np.concatenate([bnd["nx"], np.zeros(fx.size)])
     nza = np.concatenate([bnd["nz"], np.zeros(fx.size)])
     spa = np.concatenate([bnd["sp"], np.zeros(fx.size)])
+    depth_w = np.concatenate([bnd["depth"], np.zeros(fx.size)])
 
     # domain: a particle outside has escaped the tank
     h = case.h
@@ -404,7 +440,8 @@ def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
         xmin -= fl.margin
     ps = ParticleSet(x=x, z=z, u=np.zeros(n), w=np.zeros(n),
                      rho=np.concatenate([rho_b, rho_f]), mass=np.concatenate([mass_b, mass_f]),
-                     kind=kind, group=group, nx=nxa, nz=nza, spacing=spa, groups=b.groups,
+                     kind=kind, group=group, nx=nxa, nz=nza, spacing=spa, wall_depth=depth_w,
+                     groups=b.groups,
                      domain=(xmin, xmax, zmin, zmax))
     log.info("geometry: %d particles (%d fluid, %d boundary), dp = %g m", n, fx.size, nb, dp)
     return ps

@@ -11,7 +11,8 @@ HDF5 layout::
     /pressure/time (nt)  /pressure/points (np, 2)  /pressure/p (np, nt)
     /overtopping/time (nt)  /overtopping/x, z_crest (no)
     /overtopping/discharge, volume, volume_beyond (no, nt)   m^2/s, m^2, m^2
-    /run/                   attrs: status, message, steps, wall_time, dropped ...
+    /monitors/time (nt)  /monitors/inside_solids, fluid_volume (nt)   particles, m^2
+    /run/                   attrs: status, message, steps, wall_time, dropped, inside_solids_max ...
 
 Time series are appended and the file is flushed at every snapshot, so a run that is
 killed leaves a readable file with every record up to the last flush.
@@ -27,7 +28,7 @@ import numpy as np
 
 from .case import Case, to_dict, to_toml
 from .errors import InputError
-from .probes import PADDLE_FIELDS, Probes, Series
+from .probes import MONITOR_FIELDS, MONITOR_UNITS, PADDLE_FIELDS, Probes, Series
 from .provenance import code_version, cpu_model
 
 log = logging.getLogger(__name__)
@@ -164,7 +165,8 @@ class RunWriter:
         self.n_snap = n_snap
         sizes = {"gauges": ("time", "eta"), "paddle": ("time",) + PADDLE_FIELDS,
                  "force": ("time", "fx", "fz"), "pressure": ("time", "p"),
-                 "overtopping": ("time", "discharge", "volume", "volume_beyond")}
+                 "overtopping": ("time", "discharge", "volume", "volume_beyond"),
+                 "monitors": ("time",) + MONITOR_FIELDS}
         for group, names in sizes.items():
             if group not in h:
                 continue
@@ -231,6 +233,12 @@ class RunWriter:
             g["volume"].attrs["method"] = "time integral of the discharge (trapezoid rule, every step)"
             g["volume_beyond"].attrs["units"] = "m^2"
             g["volume_beyond"].attrs["method"] = "fluid volume beyond x minus that at t = 0 (particle bookkeeping)"
+        g = h.create_group("monitors")
+        g.attrs["inside_solids"] = ("fluid particles beyond the bed, the end walls or a piston's face by more "
+                                    "than half a particle spacing")
+        for k in ("time",) + MONITOR_FIELDS:
+            g.create_dataset(k, shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
+            g[k].attrs["units"] = MONITOR_UNITS.get(k, "s")
         h.create_group("run")
 
     @staticmethod
@@ -278,6 +286,12 @@ class RunWriter:
             for k, name in enumerate(("discharge", "volume", "volume_beyond")):
                 self._append(h[f"overtopping/{name}"], v[:, k * no:(k + 1) * no].T, axis=1)
         p.overtopping.mark_flushed()
+        t, v = p.monitors.pending()
+        if "monitors" in h and t.size:
+            self._append(h["monitors/time"], t)
+            for k, name in enumerate(MONITOR_FIELDS):
+                self._append(h[f"monitors/{name}"], v[:, k])
+        p.monitors.mark_flushed()
 
     def snapshot(self, t: float, dt: float) -> None:
         fields = list(self.case.output.fields)

@@ -486,7 +486,13 @@ class StoppedWave:
         return self.wave.paddle_position(t) * self._f(t)
 
     def paddle_velocity(self, t):
-        return self.wave.paddle_velocity(t) * self._f(t)
+        # d/dt (X f) = U f + X f', f' = -ramp'(t - stop): the rate of paddle_position
+        t = t if waves._scalar(t) else np.asarray(t, float)
+        return (self.wave.paddle_velocity(t) * self._f(t)
+                - self.wave.paddle_position(t) * waves.ramp_rate(t - self.stop, self.ramp))
 
     def elevation(self, x, t):
-        return self.wave.elevation(x, t) * self._f(t)
+        # the wave of the velocity above: f eta + f' (quadrature part), f' = -ramp'(t - stop)
+        t = t if waves._scalar(t) else np.asarray(t, float)
+        return (self.wave.elevation(x, t) * self._f(t)
+                - self.wave.elevation_quadrature(x, t) * waves.ramp_rate(t - self.stop, self.ramp))

@@ -1,6 +1,10 @@
 """Probe records: free-surface gauges, the paddle, forces on structures, pressure points
 and overtopping gauges.
 
+Monitors (every sample): the fluid particles inside a solid (beyond the bed, the end walls
+or a piston's face by more than half a particle spacing: a wall that leaks) and the fluid's
+volume (sum of m/rho, m^2 per metre of flume).
+
 Overtopping gauges integrate their discharge every time step (trapezoid rule), not at the
 sampling interval: an overtopping tongue crosses the gauge in a few hundredths of a second.
 
@@ -49,6 +53,9 @@ class Series:
 
 
 PADDLE_FIELDS = ("x", "u", "u_target", "eta_target", "eta_measured", "eta_reflected")
+MONITOR_FIELDS = ("inside_solids", "fluid_volume")
+MONITOR_UNITS = {"inside_solids": "particles", "fluid_volume": "m^2"}
+LAYERED_WALLS = ("dynamic", "extrapolated", "mdbc")   # walls whose face is half a spacing in front
 
 
 class Probes:
@@ -94,8 +101,45 @@ class Probes:
             self.volume_beyond_0 = engine.volume_beyond(self.overtopping_x)
         else:
             self.volume_beyond_0 = np.zeros(0)
+        self.monitors = Series("monitors", len(MONITOR_FIELDS))
+        self.inside_solids_max = 0
+        self._solids = self._solid_lines(case)
         self.next_time = 0.0
         self.n_samples = 0
+
+    @staticmethod
+    def _solid_lines(case) -> dict:
+        """The lines behind which a fluid particle is inside a solid, and by how much it may
+        cross them (the wall's face, plus half a particle spacing)."""
+        fl, dp = case.flume, case.particles.dp
+        s = case.particles.boundary_spacing * dp
+        face = 0.5 * s if case.physics.boundary in LAYERED_WALLS else 0.0
+        bed = np.asarray(fl.bed, float)
+        return {"bed_x": bed[:, 0], "bed_z": bed[:, 1], "margin": 0.5 * dp - face,
+                "left": bed[0, 0] if fl.left_wall else None, "right": bed[-1, 0] if fl.right_wall else None,
+                "piston": case.paddle.type == "piston"}
+
+    def inside_solids(self) -> int:
+        """Fluid particles beyond the bed, the end walls or the piston's face by more than
+        half a particle spacing."""
+        e, g = self.engine, self._solids
+        f = e.kind == 0
+        x, z = e.x[f], e.z[f]
+        m = g["margin"]
+        inside = z < np.interp(x, g["bed_x"], g["bed_z"]) - m
+        if g["left"] is not None:
+            inside |= x < g["left"] - m
+        if g["right"] is not None:
+            inside |= x > g["right"] + m
+        if g["piston"] and self.paddle is not None:
+            paddle = e.kind == 2
+            if paddle.any():
+                inside |= x < float(e.x[paddle].max()) - m
+        return int(np.count_nonzero(inside))
+
+    def fluid_volume(self) -> float:
+        f = self.engine.kind == 0
+        return float(np.sum(self.engine.mass[f] / self.engine.rho[f]))
 
     def zero_state(self) -> dict:
         return {"gauges": self.gauge_zero.tolist(), "paddle": self.paddle_zero}
@@ -151,14 +195,17 @@ class Probes:
         if self.overtopping_x.size:
             beyond = e.volume_beyond(self.overtopping_x) - self.volume_beyond_0
             self.overtopping.append(t, np.concatenate([self.overtopping_q, self.overtopping_volume, beyond]))
+        inside = self.inside_solids()
+        self.inside_solids_max = max(self.inside_solids_max, inside)
+        self.monitors.append(t, [inside, self.fluid_volume()])
         self.n_samples += 1
         self.next_time = self.n_samples * self.case.time.probe_interval
 
     def all_series(self) -> list[Series]:
-        return [self.gauges, self.paddle_series, self.forces, self.pressure, self.overtopping]
+        return [self.gauges, self.paddle_series, self.forces, self.pressure, self.overtopping, self.monitors]
 
     def state(self) -> dict:
-        return {"next_time": self.next_time, "n_samples": self.n_samples,
+        return {"next_time": self.next_time, "n_samples": self.n_samples, "inside_solids_max": self.inside_solids_max,
                 "zero": self.zero_state(), "series": {s.name: s.state() for s in self.all_series()},
                 "overtopping": {"q": self.overtopping_q.tolist(), "volume": self.overtopping_volume.tolist(),
                                 "beyond_0": self.volume_beyond_0.tolist()}}
@@ -166,6 +213,7 @@ class Probes:
     def restore(self, state: dict) -> None:
         self.next_time = float(state["next_time"])
         self.n_samples = int(state["n_samples"])
+        self.inside_solids_max = int(state.get("inside_solids_max", 0))
         zero = state.get("zero")
         if zero is not None:
             self.gauge_zero = np.asarray(zero["gauges"], float)

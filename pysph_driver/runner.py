@@ -293,5 +293,9 @@ class Run:
             self.writer.finish(status, message, {
                 "steps": self.engine.step_number, "time": self.engine.time, "wall_time": wall,
                 "engine_seconds": self.engine.wall_seconds, "dropped": stats.dropped,
-                "sorts": stats.sorts, "threads": self.engine.threads()})
+                "sorts": stats.sorts, "threads": self.engine.threads(),
+                "inside_solids_max": self.probes.inside_solids_max})
+        if self.probes.inside_solids_max:
+            log.warning("%d fluid particles at most were inside a solid (bed, end walls or paddle): "
+                        "the walls leak (run.h5 /monitors)", self.probes.inside_solids_max)
         return RunResult(status, message, self.engine.step_number, self.engine.time, wall, self.out_dir)

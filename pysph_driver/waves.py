@@ -295,6 +295,23 @@ def ramp(t: ArrayLike, duration: float) -> ArrayLike:
     return _out(np.where(tt > 0.0, np.tanh(3.0 * np.maximum(tt, 0.0) / D), 0.0))
 
 
+def ramp_rate(t: ArrayLike, duration: float) -> ArrayLike:
+    """d ramp / dt = (3 / duration) sech^2(3 t / duration) for t > 0, 0 for t <= 0 (1/s);
+    0 for every t when ``duration == 0``.  The paddle's velocity carries it, so that the
+    velocity the wall particles show the fluid is the rate of their position."""
+    D = float(duration)
+    if not math.isfinite(D) or D < 0:
+        raise ValueError(f"ramp duration must be finite and >= 0 (s), got {duration!r}")
+    if _scalar(t):
+        if D == 0.0 or t <= 0.0:
+            return 0.0
+        return 3.0 / D / math.cosh(3.0 * float(t) / D) ** 2
+    tt = np.asarray(t, dtype=float)
+    if D == 0.0:
+        return _out(np.zeros_like(tt))
+    return _out(np.where(tt > 0.0, 3.0 / D / np.cosh(np.minimum(3.0 * np.maximum(tt, 0.0) / D, 350.0)) ** 2, 0.0))
+
+
 # ----------------------------------------------------------------------------------
 # Regular wave
 # ----------------------------------------------------------------------------------
@@ -400,20 +417,36 @@ class RegularWave:
                     + r ** 2 * self.amplitude_paddle_2 * xp.sin(2.0 * th))
 
     def paddle_velocity(self, t: ArrayLike) -> ArrayLike:
-        """U_b = ramp omega A_b cos(omega t + phase) [+ ramp^2 2 omega a_2 cos 2(...)] (m/s;
-        the ramp is not differentiated)."""
+        """U_b = d(X_b - X_0)/dt = ramp omega A_b cos(omega t + phase) + ramp' A_b sin(...)
+        [+ ramp^2 2 omega a_2 cos 2(...) + 2 ramp ramp' a_2 sin 2(...)] (m/s): the exact rate
+        of the position, ramp included."""
         xp, t = _lib(t)
         r, th = ramp(t, self.ramp_duration), self.omega * t + self.phase
+        dr = ramp_rate(t, self.ramp_duration)
         return _out(self.omega * (r * self.amplitude_paddle * xp.cos(th)
-                                  + 2.0 * r ** 2 * self.amplitude_paddle_2 * xp.cos(2.0 * th)))
+                                  + 2.0 * r ** 2 * self.amplitude_paddle_2 * xp.cos(2.0 * th))
+                    + dr * (self.amplitude_paddle * xp.sin(th)
+                            + 2.0 * r * self.amplitude_paddle_2 * xp.sin(2.0 * th)))
 
     def elevation(self, x: ArrayLike, t: ArrayLike) -> ArrayLike:
-        """eta = ramp H/2 cos(theta) [+ ramp^2 eta_2 cos(2 theta)], theta = k x - omega t -
-        phase, x from the paddle rest position."""
+        """eta = H/2 (ramp cos(theta) - ramp'/omega sin(theta)) [+ eta_2 (ramp^2 cos(2 theta)
+        - ramp ramp'/omega sin(2 theta))], theta = k x - omega t - phase, x from the paddle
+        rest position: the wave of the ramped paddle velocity, whose envelope ramp - i
+        ramp'/omega the elevation shares (quasi-steady), so that the absorbing paddle's
+        target is the wave its own motion makes."""
         xp, x, t = _lib(x, t)
         r, th = ramp(t, self.ramp_duration), self.k * x - self.omega * t - self.phase
-        return _out(r * 0.5 * self.height * xp.cos(th)
-                    + r ** 2 * self.bound_amplitude_2 * xp.cos(2.0 * th))
+        q = ramp_rate(t, self.ramp_duration) / self.omega
+        return _out(0.5 * self.height * (r * xp.cos(th) - q * xp.sin(th))
+                    + self.bound_amplitude_2 * (r ** 2 * xp.cos(2.0 * th) - r * q * xp.sin(2.0 * th)))
+
+    def elevation_quadrature(self, x: ArrayLike, t: ArrayLike) -> ArrayLike:
+        """d eta / d(envelope rate) (m s): the elevation a further envelope f(t) on the paddle
+        motion adds per unit f', eta_f = f eta + f' elevation_quadrature (quasi-steady)."""
+        xp, x, t = _lib(x, t)
+        r, th = ramp(t, self.ramp_duration), self.k * x - self.omega * t - self.phase
+        return _out(-(0.5 * self.height * r * xp.sin(th)
+                      + 0.5 * self.bound_amplitude_2 * r ** 2 * xp.sin(2.0 * th)) / self.omega)
 
 
 # ----------------------------------------------------------------------------------
@@ -551,7 +584,7 @@ class IrregularWave:
     piston of amplitude A_i = a_i / (H/S)_piston(k_i d) (Biesel 1951):
 
         X_b - X_0 = ramp(t) sum_i A_i sin(omega_i t + phi_i)
-        U_b       = ramp(t) sum_i omega_i A_i cos(omega_i t + phi_i)
+        U_b       = d(X_b - X_0)/dt (the ramp's rate included)
         eta(x, t) = ramp(t) sum_i a_i cos(k_i x - omega_i t - phi_i)
 
     Defaults: f_min = 0.5/Tp, f_max = 3/Tp, 200 components, or with repeat_period the
@@ -678,12 +711,26 @@ class IrregularWave:
         return _out(r * self._sum(t, self.paddle_amplitudes, np.sin))
 
     def paddle_velocity(self, t: ArrayLike) -> ArrayLike:
+        """The exact rate of paddle_position, the ramp's derivative included (m/s)."""
         t = np.asarray(t, dtype=float)
         r = np.asarray(ramp(t, self.ramp_duration))
-        return _out(r * self._sum(t, self.omega * self.paddle_amplitudes, np.cos))
+        dr = np.asarray(ramp_rate(t, self.ramp_duration))
+        return _out(r * self._sum(t, self.omega * self.paddle_amplitudes, np.cos)
+                    + dr * self._sum(t, self.paddle_amplitudes, np.sin))
 
     def elevation(self, x: ArrayLike, t: ArrayLike) -> ArrayLike:
+        """sum_i a_i (ramp cos(theta_i) - ramp'/omega_i sin(theta_i)): the wave of the ramped
+        paddle velocity (see RegularWave.elevation)."""
         x = np.asarray(x, dtype=float)
         t = np.asarray(t, dtype=float)
         r = np.asarray(ramp(t, self.ramp_duration))
-        return _out(r * self._sum(t, self.amplitudes, np.cos, x=x))
+        dr = np.asarray(ramp_rate(t, self.ramp_duration))
+        return _out(r * self._sum(t, self.amplitudes, np.cos, x=x)
+                    - dr * self._sum(t, self.amplitudes / self.omega, np.sin, x=x))
+
+    def elevation_quadrature(self, x: ArrayLike, t: ArrayLike) -> ArrayLike:
+        """See RegularWave.elevation_quadrature."""
+        x = np.asarray(x, dtype=float)
+        t = np.asarray(t, dtype=float)
+        r = np.asarray(ramp(t, self.ramp_duration))
+        return _out(-r * self._sum(t, self.amplitudes / self.omega, np.sin, x=x))

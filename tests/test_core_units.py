@@ -137,3 +137,24 @@ def test_partial_filter_only_inside_zones(method):
     sel = inside[idx]
     assert np.allclose(e.rho[idx][sel], ref[sel], rtol=1e-10)
     assert not np.allclose(e.rho[idx][sel], before[idx][sel], rtol=1e-6)
+
+
+def test_wall_depth_of_layered_walls():
+    """Layered walls (wall_layers = 3 at the boundary spacing dp): the wall's face lies half a
+    spacing in front of the layer on the boundary line, so the bed's layers are 0.5, 1.5 and
+    2.5 dp deep, the paddle's as well, and a single repulsive layer 0.5 dp; mDBC mirrors
+    each particle through the face by twice its depth along its normal."""
+    from pysph_driver.case import case_from_text
+    from conftest import still_water_case
+    dp = 0.02
+    for boundary, depths in (("mdbc", [0.5, 1.5, 2.5]), ("repulsive", [0.5])):
+        case = case_from_text(still_water_case(boundary, dp=dp))
+        p = build_particles(case)
+        bed = (p.kind != 0) & (p.x > 0.2) & (p.x < 0.8)
+        got = sorted({round(v / dp, 6) for v in p.wall_depth[bed]})
+        assert got == depths, (boundary, got)
+        # the depth is the distance behind the face along the normal: ghost nodes of the bed
+        # stand as high above the face as the particles lie below it
+        zg = p.z[bed] + 2.0 * p.wall_depth[bed] * p.nz[bed]
+        assert np.allclose(zg - 0.5 * dp, 0.5 * dp - p.z[bed])
+    assert np.all(p.wall_depth[p.kind == 0] == 0.0)

@@ -10,7 +10,7 @@ import pytest
 from pysph_driver.case import case_from_text
 from pysph_driver.runner import Run
 
-from conftest import still_water_case
+from conftest import REPO, still_water_case
 
 
 @pytest.mark.parametrize("boundary", ["repulsive", "dynamic", "extrapolated"])
@@ -124,3 +124,80 @@ def test_fourtakas_diffusion_leaves_a_hydrostatic_column_alone():
     assert np.abs(d).max() < 0.02 * molteni, (np.abs(d).max(), molteni)
     assert abs(np.sum(vol * d)) < 1e-4 * np.sum(vol * np.abs(d)) + 1e-12
 
+
+def test_mdbc_walls_hold_the_hydrostatic_pressure():
+    """mDBC walls (English et al. 2022, free slip): the bed's top layer takes the density the
+    fluid at its ghost node implies, extrapolated with the first-order correction: after 1 s
+    of still water (dp = 0.02 m, started hydrostatic) its pressure is rho g (d - z) to within
+    2 %, the fluid row above the bed within 3 %, the surface level to 3 mm (the lattice's
+    rearrangement near the bed at about 0.5 s sets off a sloshing of about 1 mm that free-slip
+    walls do not damp), and nothing crosses the walls."""
+    text = still_water_case("mdbc", dp=0.02, t_end=1.0, extra='viscosity = "artificial"\nalpha = 0.3')
+    run = Run(case_from_text(text), threads=2)
+    res = run.run()
+    assert res.status == "completed", res.message
+    e = run.engine
+    d, g = 0.5, 9.81
+    top = (e.kind != 0) & (np.abs(e.z) < 1e-9) & (e.x > 0.1) & (e.x < 0.9)
+    wall = np.mean(e.p[top] / (1000.0 * g * (d - e.z[top])))
+    assert abs(wall - 1.0) < 0.02, wall
+    f = e.kind == 0
+    bottom = f & (e.z < 2.0 * 0.02)
+    ratio = np.mean(e.p[bottom] / (1000.0 * g * (d - e.z[bottom])))
+    assert abs(ratio - 1.0) < 0.03, ratio
+    levels = e.free_surface(np.linspace(0.1, 0.9, 17))
+    assert levels.max() - levels.min() < 0.003, levels
+    assert np.all((e.x[f] > 0.0) & (e.x[f] < 1.0) & (e.z[f] > 0.0)) and e.statistics().dropped == 0
+
+
+def test_mdbc_no_slip_walls_hold_back_a_dam_break_surge():
+    """The dam break of cases/dam_break.toml over mDBC walls (three layers): with no-slip
+    walls (the fluid's velocity at the ghost node reversed about the wall's) the surge front
+    along the bed runs at least 2 % behind the free-slip one at 0.4 and 0.6 s (3.5 and 5 % at
+    dp = 0.03 m), and both keep every particle in the tank."""
+    from pysph_driver.case import load_case
+    fronts = {}
+    for slip in ("free_slip", "no_slip"):
+        case = load_case(str(REPO / "cases" / "dam_break.toml"),
+                         ['physics.boundary="mdbc"', f'physics.wall_slip="{slip}"', "particles.wall_layers=3"])
+        run = Run(case, threads=2)
+        fronts[slip] = []
+        for t in (0.4, 0.6):
+            assert run.run(t).status in ("running", "completed")
+            e = run.engine
+            fronts[slip].append(float(e.x[e.kind == 0].max()))
+        assert e.statistics().dropped == 0
+    for free, noslip in zip(fronts["free_slip"], fronts["no_slip"]):
+        assert noslip < 0.98 * free, fronts
+
+
+def test_mdbc_piston_holds_the_fluid_in_front_of_it():
+    """The plain piston of cases/flat_flume.toml (4 m long here) over mDBC walls at dp =
+    0.02 m, 3 s (the ramp and more than a full stroke): no fluid particle gets behind the
+    paddle's face by more than a quarter spacing, none below the bed's face, none is lost.
+    The paddle's particles carry the velocity of their motion, ramp included: with the
+    ramp left out of it the fluid crept into the paddle within 0.2 s."""
+    from pysph_driver.case import load_case
+    case = load_case(str(REPO / "cases" / "flat_flume.toml"),
+                     ['physics.boundary="mdbc"', "particles.dp=0.02", "flume.bed=[[0.0, 0.0], [4.0, 0.0]]",
+                      "time.t_end=3.0", "probes.gauges=[1.0]"])
+    run = Run(case, threads=2)
+    s = case.particles.boundary_spacing * case.particles.dp
+    worst_x, worst_z = np.inf, np.inf
+    for t in np.arange(0.25, 3.0 + 1e-9, 0.25):
+        assert run.run(float(t)).status in ("running", "completed")
+        e = run.engine
+        paddle = e.kind == 2
+        face = e.x[paddle].max() + 0.5 * s
+        f = e.kind == 0
+        worst_x = min(worst_x, float((e.x[f] - face).min()))
+        worst_z = min(worst_z, float(e.z[f].min() - 0.5 * s))
+    assert worst_x > -0.25 * s, worst_x
+    assert worst_z > -0.25 * s, worst_z
+    assert e.statistics().dropped == 0
+    # the run's own monitor agrees, and counts a particle put into the bed and one behind the paddle
+    assert run.probes.inside_solids_max == 0
+    f = np.flatnonzero(e.kind == 0)
+    e.z[f[0]] = -0.3 * s
+    e.x[f[1]] = e.x[e.kind == 2].max() - 0.3 * s
+    assert run.probes.inside_solids() == 2

@@ -45,7 +45,7 @@ def test_irregular_measure_floor_is_above_the_criterion():
     syn = load_tool("irregular_synthetic")
     x = np.asarray(syn.v.IRR_ARRAY)
     perfect, arriving, _, generated = syn.measured_ratio(x, 0.0, 0.15)
-    assert 0.12 < perfect < 0.16                 # 13.9 %: a perfect absorber fails the 10 % criterion
+    assert 0.14 < perfect < 0.19                 # 16.5 %: a perfect absorber fails the 10 % criterion
     assert 0.075 < generated < 0.085             # the target's Hm0 (Hs = 0.08 m) in the generation window
     # the paddle's reflection adds to the floor, it is not read on its own
     assert syn.measured_ratio(x, 0.10, 0.15)[0] > perfect + 0.02

@@ -246,14 +246,33 @@ def test_second_order_validity_range():
     assert not RegularWave(0.10, 2.0, D_REF).second_order_valid        # Ur = 50.6
 
 
-def test_regular_ramp_multiplies_position_and_velocity():
+def test_regular_ramp_multiplies_position_and_enters_velocity_and_elevation():
     wave = RegularWave(0.10, T_REF, D_REF, ramp_duration=2 * T_REF)
     t = np.array([0.0, 0.3, 1.0, 2.6, 10.0])
     r = ramp(t, 2 * T_REF)
     A, om = wave.amplitude_paddle, wave.omega
     np.testing.assert_allclose(wave.paddle_position(t), r * A * np.sin(om * t))
-    np.testing.assert_allclose(wave.paddle_velocity(t), r * om * A * np.cos(om * t))
-    np.testing.assert_allclose(wave.elevation(0.0, t), r * 0.05 * np.cos(-om * t))
+    dr = (3.0 / (2 * T_REF)) / np.cosh(3.0 * t / (2 * T_REF)) ** 2 * (t > 0)
+    np.testing.assert_allclose(wave.paddle_velocity(t), r * om * A * np.cos(om * t) + dr * A * np.sin(om * t))
+    # the elevation follows the velocity's envelope, ramp - i ramp'/omega (quasi-steady)
+    np.testing.assert_allclose(wave.elevation(0.0, t), 0.05 * (r * np.cos(om * t) + dr / om * np.sin(om * t)))
+    np.testing.assert_allclose(wave.elevation(0.0, t) / 0.05, wave.paddle_velocity(t) / (om * A), atol=1e-12)
+
+
+def test_ramped_paddle_velocity_is_the_rate_of_its_position():
+    """With the start-up ramp (and a ramp-down) the velocity the paddle's particles carry
+    is the derivative of their position (central difference, 1e-8 of the velocity scale):
+    walls of particle layers feel any mismatch through the continuity equation."""
+    from pysph_driver.paddle import StoppedWave
+    for wave in (RegularWave(0.10, T_REF, D_REF, ramp_duration=2 * T_REF, phase=0.3),
+                 RegularWave(0.10, T_REF, D_REF, ramp_duration=2 * T_REF, second_order=True),
+                 StoppedWave(RegularWave(0.10, T_REF, D_REF, ramp_duration=2 * T_REF), 4.0, 1.3)):
+        t = np.linspace(0.01, 8.0, 800)
+        t = t[np.abs(t - 4.0) > 1e-4]      # the ramp-down starts with a kink in the rate
+        h = 1e-5
+        fd = (wave.paddle_position(t + h) - wave.paddle_position(t - h)) / (2 * h)
+        scale = float(np.max(np.abs(fd)))
+        np.testing.assert_allclose(wave.paddle_velocity(t), fd, rtol=0, atol=1e-7 * scale)
 
 
 def test_regular_elevation_progressive_and_in_phase_with_velocity():

@@ -1482,7 +1482,7 @@ def _sec_irregular(res: dict) -> _Section | None:
                   f"The first measure (repeat period {IRR_REPEAT:g} s, target stopped at {w['stop_time']:g} s, "
                   f"window {w['absorption'][0]:g}-{w['absorption'][1]:g} s) cannot resolve a reflection under 10 %: "
                   "the arriving wave is not stationary over a window shorter than its repeat period, and on the "
-                  "linear flume a perfect absorber reads 14-18 % on it (`tools/irregular_synthetic.py`). What it "
+                  "linear flume a perfect absorber reads 16-19 % on it (`tools/irregular_synthetic.py`). What it "
                   "gave (leaving / arriving Hm0, 0.5-1.5 fp unless stated):", ""]
         for k, r in wall:
             a = r["absorption"]
