@@ -46,6 +46,8 @@ test: install
 
 validate: install
 	$(PY) tools/validate.py
+	$(PY) tools/validate.py --only propagation
+	$(PY) tools/validate.py --only breakwater_at_rest
 
 bench: install
 	$(PY) -m pysph_driver bench

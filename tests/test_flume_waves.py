@@ -16,6 +16,8 @@ from pysph_driver.analysis import zero_crossing
 from pysph_driver.case import case_from_text
 from pysph_driver.runner import Run
 
+from conftest import CASES, run_cli
+
 H, T, D = 0.10, 1.3, 0.266
 
 
@@ -199,3 +201,23 @@ def test_paddle_gauge_reads_zero_on_still_water():
     eta = values[:, 4]                                                   # eta_measured
     eta = eta[np.isfinite(eta)]
     assert eta.size > 90 and np.abs(eta).max() < 0.25 * dp
+
+
+def test_recommended_setup_keeps_the_wave_along_a_flat_flume(tmp_path):
+    """The propagation benchmark (tools/flat_flume.py, `tools/validate.py --only propagation`)
+    at the coarse spacing dp = 0.02 m (H/dp = 5), with the recommended set-up of
+    cases/breakwater_recommended.toml (mDBC walls, Wendland kernel, artificial viscosity
+    alpha = 0.01, Fourtakas diffusion): the fundamental at x = 2 m keeps at least 90 % of its
+    height at 0.5 m (measured 0.93 on the 12.5 s run; the paper's set-up keeps 0.76 there),
+    and the height at 0.5 m is within 10 % of Biesel's for the stroke the paddle made
+    (measured 0.93)."""
+    from conftest import load_tool
+    ff = load_tool("flat_flume")
+    overrides = load_tool("validate").recommended_overrides()
+    out = tmp_path / "ff"
+    res = run_cli("run", str(CASES / "flat_flume.toml"), "--out", str(out), "--dp", "0.02", "--quiet",
+                  "--tmax", "8.3", "--set", "probes.gauges=[0.5, 1.0, 2.0]", *overrides, timeout=900)
+    assert res.returncode == 0, res.stderr
+    r = ff.analyse(out)
+    assert r["ratio_to_first"]["2"] is not None and r["ratio_to_first"]["2"] > 0.90, r["heights"]
+    assert abs(r["generation_ratio"] - 1.0) < 0.10, (r["heights"], r["biesel_height"])

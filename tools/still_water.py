@@ -2,7 +2,7 @@
 """Still water in the breakwater flume: does the model leave water at rest alone?
 
 The breakwater case (cases/breakwater.toml, or another case given) with the paddle still
-(wave height 0), 10 s.  From t = 2 s on, at every snapshot: the 99th percentile and the
+(wave height 1e-9 m), 10 s.  From t = 2 s on, at every snapshot: the 99th percentile and the
 maximum of the fluid particles' speed against 0.005 and 0.02 sqrt(g d); the free surface at
 the case's gauges against its level at t = 0 (within 1 mm); the fluid particles inside a
 solid (the run's monitor, none allowed); the horizontal force on the breakwater wall against
@@ -67,7 +67,7 @@ def analyse(run_dir: Path) -> dict:
                 "threads": run.get("threads"), "wall_time_s": run.get("wall_time"), "status": run.get("status")}
         ph = case["physics"]
     res = {"run": str(run_dir), "dp": float(case["particles"]["dp"]),
-           "configuration": {k: ph[k] for k in ("kernel", "viscosity", "boundary", "density_diffusion")},
+           "configuration": {k: ph[k] for k in ("kernel", "viscosity", "alpha", "boundary", "density_diffusion")},
            "speed_p99_max": max(p99) / v, "speed_max": max(vmax) / v, "level_deviation_m": level,
            "inside_solids_max": int(np.max(inside)) if inside.size else None,
            "wall_force": force, "wall_force_hydrostatic": hydro,
@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.cmd == "run":
         cmd = [sys.executable, "-m", "pysph_driver", "run", args.case, "--dp", str(args.dp), "--out", args.out,
-               "--threads", str(args.threads), "--tmax", str(T_END), "--set", "wave.height=0.0",
+               "--threads", str(args.threads), "--tmax", str(T_END), "--set", "wave.height=1e-9",
                "--set", 'paddle.control="none"', "--set", "time.snapshot_interval=0.5",
                "--set", "output.snapshot_window=[]", "--set", 'output.fields=["u", "w", "kind"]']
         for s in args.set:

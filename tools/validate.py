@@ -21,6 +21,13 @@ Sections (`--only NAME`; without it: dam_break, generation, breakwater, second_o
   sends back (on demand only: long).
 - density: Shepard filter everywhere, near the structure only, and delta-SPH on the
   breakwater case (on demand only).
+- propagation: the 12 m flat flume of cases/flat_flume.toml with the paper's set-up and with
+  the recommended one (cases/breakwater_recommended.toml's physics): the height of the
+  fundamental every 0.5 m against its value at 0.5 m, and the generated height against
+  Biesel's (tools/flat_flume.py; on demand only).
+- breakwater_at_rest: still water in the breakwater flume for 10 s with both set-ups: particle
+  speeds, the free surface, fluid inside solids and the wall force against hydrostatic
+  (tools/still_water.py; on demand only).
 
 Every record in docs/validation/results.json carries its provenance (commit, date, CPU model,
 threads, wall time, command).  `--report` rewrites docs/validation.md from results.json
@@ -1035,9 +1042,89 @@ def density(dp: float, tmax: float, threads: int) -> dict:
     return out
 
 
+def _tool(name: str):
+    """A script of tools/ as a module."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(f"tool_{name}", REPO / "tools" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+RECOMMENDED_CASE = REPO / "cases" / "breakwater_recommended.toml"
+PAPER_CASE = REPO / "cases" / "breakwater.toml"
+
+
+def recommended_overrides() -> list[str]:
+    """--set arguments that give another case the recommended set-up: the [physics] table of
+    cases/breakwater_recommended.toml (with the density filter off) and its kernel support
+    and wall layers, so that the case file stays the one place that defines it."""
+    import tomllib
+    rec = tomllib.loads(RECOMMENDED_CASE.read_text())
+    out = []
+    for key, value in rec["physics"].items():
+        out += ["--set", f"physics.{key}={json.dumps(value)}"]
+    out += ["--set", "physics.filter_zones=[]"]
+    for key in ("h_coefficient", "wall_layers"):
+        if key in rec["particles"]:
+            out += ["--set", f"particles.{key}={rec['particles'][key]}"]
+    return out
+
+
+def propagation(dp: float, threads: int) -> dict:
+    """The flat flume with the paper's and the recommended set-up (tools/flat_flume.py)."""
+    ff = _tool("flat_flume")
+    out = {"dp": dp, "case": "cases/flat_flume.toml", "keep": ff.KEEP, "generation_tolerance": ff.GENERATION,
+           "configs": {}}
+    for name, extra in (("paper", []), ("recommended", recommended_overrides())):
+        run_dir = RUNS / f"propagation_{name}_dp{dp:g}"
+        wall = _run(REPO / "cases" / "flat_flume.toml", run_dir, ["--dp", str(dp), *extra], threads)
+        r = ff.analyse(run_dir)
+        r["run"] = run_dir.name
+        r["wall_s"] = wall
+        out["configs"][name] = r
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for name, r in out["configs"].items():
+        x = np.array(r["gauges"])
+        h = np.array([np.nan if v is None else v for v in r["heights"]])
+        ax.plot(x, h, "o-", label=f"{name} set-up")
+        if r["biesel_height"] is not None:
+            ax.axhline(r["biesel_height"], color="k", ls=":", lw=1)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("height of the fundamental (m)")
+    ax.set_title(f"12 m flat flume, plain piston, dp = {dp:g} m (dotted: Biesel for the stroke made)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(FIGS / f"propagation_dp{dp:g}.png", dpi=110)
+    plt.close(fig)
+    return out
+
+
+def breakwater_at_rest(dp: float, threads: int) -> dict:
+    """Still water in the breakwater flume, 10 s, both set-ups (tools/still_water.py)."""
+    sw = _tool("still_water")
+    out = {"dp": dp, "t_end": sw.T_END, "from": sw.FROM, "configs": {}}
+    still = ["--tmax", str(sw.T_END), "--set", "wave.height=1e-9", "--set", 'paddle.control="none"',
+             "--set", "time.snapshot_interval=0.5", "--set", "output.snapshot_window=[]",
+             "--set", 'output.fields=["u", "w", "kind"]']
+    for name, case in (("paper", PAPER_CASE), ("recommended", RECOMMENDED_CASE)):
+        run_dir = RUNS / f"rest_{name}_dp{dp:g}"
+        wall = _run(case, run_dir, ["--dp", str(dp), *still], threads)
+        r = sw.analyse(run_dir)
+        r["run"] = run_dir.name
+        r["wall_s"] = wall
+        out["configs"][name] = r
+    return out
+
+
 def store_records(results: dict, gen: dict | None = None, bw: dict | None = None, so: list | None = None,
                   ot: dict | None = None, irr: dict | None = None, dens: dict | None = None,
-                  irr_short: dict | None = None, still: dict | None = None, dam: dict | None = None) -> None:
+                  irr_short: dict | None = None, still: dict | None = None, dam: dict | None = None,
+                  prop: dict | None = None, rest: dict | None = None) -> None:
     """Put the records just made into results (in place), under their keys; the aliases
     "overtopping" (the finest dp) and "irregular" (the finest repulsive-wall, quadratic-kernel
     wall-flume record) follow the records they copy."""
@@ -1072,6 +1159,10 @@ def store_records(results: dict, gen: dict | None = None, bw: dict | None = None
         results[_irr_short_key(irr_short)] = irr_short
     if still is not None:
         results[_still_key(still)] = still
+    if prop is not None:
+        results[f"propagation_dp{prop['dp']:g}"] = prop
+    if rest is not None:
+        results[f"breakwater_at_rest_dp{rest['dp']:g}"] = rest
 
 
 def _overtopping_runs(results: dict) -> list:
@@ -1611,8 +1702,92 @@ def _sec_density(res: dict) -> _Section | None:
                     ["density"])
 
 
+def _config_text(c: dict) -> str:
+    k = c["configuration"]
+    kernel = {"wendland": "Wendland", "cubic": "cubic-spline"}.get(k["kernel"], k["kernel"])
+    visc = {"laminar_sps": "laminar + SPS", "laminar": "laminar viscosity",
+            "artificial": f"artificial viscosity alpha = {k.get('alpha', 'n/a')}"}.get(k["viscosity"], k["viscosity"])
+    walls = {"repulsive": "repulsive walls", "mdbc": "mDBC walls"}.get(k["boundary"], f"{k['boundary']} walls")
+    diff = {"fourtakas": ", Fourtakas diffusion", "molteni": ", delta-SPH"}.get(k["density_diffusion"], "")
+    return f"{kernel} kernel, {visc}, {walls}{diff}"
+
+
+def _sec_propagation(res: dict) -> _Section | None:
+    keys = sorted((k for k in res if k.startswith("propagation_dp")), key=lambda k: res[k]["dp"])
+    if not keys:
+        return None
+    lines = ["The 12 m flat flume of `cases/flat_flume.toml` (d = 0.266 m, H = 0.10 m, T = 1.3 s, plain piston, "
+             "gauges every 0.5 m) with the paper's set-up and with the recommended one "
+             "(`cases/breakwater_recommended.toml`'s physics). At each gauge the height is twice the amplitude of "
+             "the fundamental, fitted with the second harmonic over whole periods from one period after the ramped "
+             "front has passed (group velocity) until one period before the end wall's reflection could arrive "
+             "(phase velocity). The generated height at 0.5 m is compared with Biesel's for the stroke the paddle "
+             "made. Criteria (for the recommended set-up at dp = 0.01 m): the height at 1, 2, 3 and 4 m within "
+             "3 % of that at 0.5 m, and the height at 0.5 m within 5 % of Biesel's.", ""]
+    summary = []
+    for key in keys:
+        p = res[key]
+        lines += [f"Command: `python tools/validate.py --only propagation --prop-dp {p['dp']:g}` "
+                  f"(or `python tools/flat_flume.py run`/`analyse`).", "",
+                  "| set-up | H(0.5) (m) | Biesel (m) | H(0.5) / Biesel | H(1)/H(0.5) | H(2)/H(0.5) | H(3)/H(0.5) | "
+                  "H(4)/H(0.5) | heights kept (3 %) | generation (5 %) |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for name, c in p["configs"].items():
+            r = c["ratio_to_first"]
+            i0 = int(np.argmin(np.abs(np.array(c["gauges"]) - 0.5)))
+            lines.append(f"| {name}: {_config_text(c)} | {c['heights'][i0]:.4f} | {c['biesel_height']:.4f} | "
+                         f"{c['generation_ratio']:.3f} | " + " | ".join(f"{r[x]:.3f}" for x in ("1", "2", "3", "4"))
+                         + f" | {_yes(c['criteria']['keep_3pc_at_1_to_4m'])} | {_yes(c['criteria']['generation_within_5pc'])} |")
+            worst = max(abs(r[x] - 1.0) for x in ("1", "2", "3", "4"))
+            if name == "recommended":
+                summary.append(("Propagation, 12 m flat flume", f"recommended set-up, dp = {p['dp']:g} m: H(1-4 m) / H(0.5 m)",
+                                f"worst {_pct(-worst, 1)}", "within 3 %", c["criteria"]["keep_3pc_at_1_to_4m"], p))
+                summary.append(("Propagation, 12 m flat flume", f"recommended set-up, dp = {p['dp']:g} m: H(0.5 m) / Biesel",
+                                _pct(c["generation_ratio"] - 1.0, 1, True), "within 5 %",
+                                c["criteria"]["generation_within_5pc"], p))
+        heights = " / ".join(f"{name}: " + ", ".join("n/a" if h is None else f"{h:.4f}" for h in c["heights"][:11])
+                             for name, c in p["configs"].items())
+        figure = _fig(f"propagation_dp{p['dp']:g}.png")
+        lost = {name: 1.0 - c["ratio_to_first"]["4"] for name, c in p["configs"].items()}
+        lines += ["", f"Heights at 0.5, 1, ..., 5.5 m (m) - {heights}. Figure: {figure}.", ""]
+        if {"paper", "recommended"} <= set(lost):
+            lines += [f"Between 0.5 and 4 m the paper's set-up loses {_pct(lost['paper'], 0)} of the height, the "
+                      f"recommended one {_pct(lost['recommended'], 0)}; neither meets the 3 % asked at this dp, and both "
+                      "make less than Biesel's height at 0.5 m.", ""]
+    return _Section("Wave propagation along a flat flume", lines + _provenance_block(res, keys), summary, keys)
+
+
+def _sec_rest(res: dict) -> _Section | None:
+    keys = sorted((k for k in res if k.startswith("breakwater_at_rest_dp")), key=lambda k: res[k]["dp"])
+    if not keys:
+        return None
+    lines = ["The breakwater flume with the paddle still (wave height 1e-9 m) for 10 s, with the paper's set-up "
+             "(`cases/breakwater.toml`) and the recommended one (`cases/breakwater_recommended.toml`). From 2 s on: "
+             "the 99th percentile and the maximum of the fluid particles' speed at every snapshot (every 0.5 s) "
+             "against 0.005 and 0.02 sqrt(g d) (8 and 32 mm/s); the free surface at the case's gauges against its "
+             "level at t = 0 (within 1 mm); the fluid particles inside a solid (the run's monitor: none); the mean "
+             "horizontal force on the breakwater wall against rho g h^2 / 2 over the crest (h = 0.085 m: 35.4 N/m, "
+             "within 2 %).", ""]
+    summary = []
+    for key in keys:
+        p = res[key]
+        lines += [f"Command: `python tools/validate.py --only breakwater_at_rest --rest-dp {p['dp']:g}` "
+                  f"(or `python tools/still_water.py run`/`analyse`).", "",
+                  "| set-up | speed p99 / sqrt(gd) | max / sqrt(gd) | surface (mm) | inside solids | wall force / "
+                  "hydrostatic | all met |", "|---|---|---|---|---|---|---|"]
+        for name, c in p["configs"].items():
+            ok = all(c["criteria"].values())
+            lines.append(f"| {name}: {_config_text(c)} | {c['speed_p99_max']:.4f} | {c['speed_max']:.4f} | "
+                         f"{1e3 * c['level_deviation_m']:.2f} | {c['inside_solids_max']} | "
+                         f"{c['wall_force_ratio']:.3f} ({c['wall_force']:.1f} N/m) | {_yes(ok)} |")
+            summary.append(("Still water, breakwater flume", f"{name} set-up, dp = {p['dp']:g} m: speeds, level, "
+                            "leaks, wall force", "misses: " + ", ".join(k.replace("_", " ") for k, v in c["criteria"].items() if not v) if not all(c["criteria"].values()) else "all within",
+                            "p99 < 8 mm/s, max < 32 mm/s, 1 mm, none, 2 %", ok, p))
+        lines.append("")
+    return _Section("Still water in the breakwater flume", lines + _provenance_block(res, keys), summary, keys)
+
+
 _SECTIONS = (_sec_dam_break, _sec_generation, _sec_breakwater, _sec_second_order, _sec_irregular,
-             _sec_overtopping, _sec_density)
+             _sec_overtopping, _sec_density, _sec_propagation, _sec_rest)
 
 
 def _anchor(title: str) -> str:
@@ -1663,7 +1838,8 @@ def write_report(results: dict) -> None:
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description="The validation runs and docs/validation.md.")
     ap.add_argument("--only", choices=("dam_break", "generation", "breakwater", "second_order", "overtopping",
-                                       "irregular", "irregular_absorption", "still_water", "density"))
+                                       "irregular", "irregular_absorption", "still_water", "density",
+                                       "propagation", "breakwater_at_rest"))
     ap.add_argument("--report", action="store_true",
                     help="rewrite the report from the records only (no runs)")
     ap.add_argument("--runs", type=Path, default=RUNS, help="directory of the runs")
@@ -1701,6 +1877,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--density-dp", type=float, default=0.02, help="dp of the density-treatment runs")
     ap.add_argument("--density-tmax", type=float, default=20.0, help="flume time of the density-treatment runs")
     ap.add_argument("--ot-dp", type=float, default=H / 5, help="dp of the overtopping run")
+    ap.add_argument("--prop-dp", type=float, default=H / 10, help="dp of the flat-flume propagation runs (m)")
+    ap.add_argument("--rest-dp", type=float, default=H / 10, help="dp of the still-water breakwater runs (m)")
     ap.add_argument("--so-dp", type=float, default=H / 5, help="dp of the second-order runs")
     ap.add_argument("--so-case", choices=("both", *SO_CASES), default="both",
                     help="which second-order case to run")
@@ -1791,6 +1969,14 @@ def main(argv: list[str] | None = None) -> int:
         print("density treatments:")
         made["dens"] = density(args.density_dp, args.density_tmax, args.threads)
         made["dens"]["provenance"] = _provenance("density")
+    if args.only == "propagation":      # two runs: only on request
+        print("propagation along a flat flume:")
+        made["prop"] = propagation(args.prop_dp, args.threads)
+        made["prop"]["provenance"] = _provenance("propagation")
+    if args.only == "breakwater_at_rest":   # two runs: only on request
+        print("still water in the breakwater flume:")
+        made["rest"] = breakwater_at_rest(args.rest_dp, args.threads)
+        made["rest"]["provenance"] = _provenance("breakwater_at_rest")
     results = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}   # as it is now, after the runs
     store_records(results, **made)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
