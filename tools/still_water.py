@@ -28,6 +28,10 @@ SPEED_P99 = 0.005          # x sqrt(g d)
 SPEED_MAX = 0.02
 LEVEL = 0.001              # m
 FORCE = 0.02               # relative
+# the run: the paddle still (wave.height must be > 0), snapshots of the speeds every 0.5 s
+STILL_ARGS = ["--tmax", str(T_END), "--set", "wave.height=1e-9", "--set", 'paddle.control="none"',
+              "--set", "time.snapshot_interval=0.5", "--set", "output.snapshot_window=[]",
+              "--set", 'output.fields=["u", "w", "kind"]']
 
 
 def analyse(run_dir: Path) -> dict:
@@ -111,9 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.cmd == "run":
         cmd = [sys.executable, "-m", "pysph_driver", "run", args.case, "--dp", str(args.dp), "--out", args.out,
-               "--threads", str(args.threads), "--tmax", str(T_END), "--set", "wave.height=1e-9",
-               "--set", 'paddle.control="none"', "--set", "time.snapshot_interval=0.5",
-               "--set", "output.snapshot_window=[]", "--set", 'output.fields=["u", "w", "kind"]']
+               "--threads", str(args.threads), *STILL_ARGS]
         for s in args.set:
             cmd += ["--set", s]
         return subprocess.call(cmd)

@@ -1108,9 +1108,7 @@ def breakwater_at_rest(dp: float, threads: int) -> dict:
     """Still water in the breakwater flume, 10 s, both set-ups (tools/still_water.py)."""
     sw = _tool("still_water")
     out = {"dp": dp, "t_end": sw.T_END, "from": sw.FROM, "configs": {}}
-    still = ["--tmax", str(sw.T_END), "--set", "wave.height=1e-9", "--set", 'paddle.control="none"',
-             "--set", "time.snapshot_interval=0.5", "--set", "output.snapshot_window=[]",
-             "--set", 'output.fields=["u", "w", "kind"]']
+    still = sw.STILL_ARGS
     for name, case in (("paper", PAPER_CASE), ("recommended", RECOMMENDED_CASE)):
         run_dir = RUNS / f"rest_{name}_dp{dp:g}"
         wall = _run(case, run_dir, ["--dp", str(dp), *still], threads)
