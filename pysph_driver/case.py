@@ -158,6 +158,8 @@ class Time:
     dt_max: float = spec(1.0e-2, unit="s", doc="upper bound of the time step", gt=0.0)
     dt_floor: float = spec(1.0e-8, unit="s", doc="the run stops if dt falls below this", gt=0.0)
     verlet_every: int = spec(40, doc="Verlet: a first-order step every N steps", ge=1)
+    settle: float = spec(0.0, unit="s", doc="settling before t = 0: the flume runs this long with the paddle and gates held and the fluid's velocity damped (time constant settle_time_constant), then starts at rest from the settled particles; the initial lattice relaxes there instead of in the run (0 = off)", ge=0.0)
+    settle_time_constant: float = spec(0.6, unit="s", doc="e-folding time of the velocity damping while settling", gt=0.0)
     snapshot_interval: float = spec(0.5, unit="s", doc="interval of particle snapshots", gt=0.0)
     probe_interval: float = spec(0.01, unit="s", doc="sampling interval of gauges, paddle and forces", gt=0.0)
 

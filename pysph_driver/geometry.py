@@ -8,8 +8,9 @@ Conventions (close to the SPHysics generator so that decks compare):
 - dynamic boundaries: two staggered layers, the inner on the line, the outer half a spacing
   outside and shifted half a spacing along it (plus a particle on the bisector of convex
   corners), mass rho0 s^2 / 2;
-- fluid points are lattice points inside the water, above the bed and farther than
-  ``clearance * dp`` from every boundary particle; hydrostatic Tait density
+- fluid points are lattice points inside the water, at least half a spacing from the bed
+  line (in front of the face of layered walls) and farther than ``clearance * dp`` from
+  every boundary particle; hydrostatic Tait density
   rho = rho0 (1 + rho0 g (z_s - z) / B)^(1/gamma) with z_s the level of the water body;
   mass rho dp^2 (SC) or rho dp^2 / 2 (BCC).
 """
@@ -500,6 +501,11 @@ def _fluid_points(case: Case, bed, bnd, paddle_x: float):
     zbed = np.interp(px, bed_x, bed_z)
     keep = pz > zbed + 0.25 * dp
     keep &= (px > bed_x[0]) & (px < bed_x[-1])
+    # and in front of the bed's face, half a spacing out from the boundary line (where the
+    # fluid's first row stands a spacing away on a flat bed): on a slope the lattice's
+    # staircase would otherwise leave points behind the face, which the wall pushes out at
+    # the start (a settling flow down the slope in still water)
+    keep &= _polyline_distance(px, pz, bed_x, bed_z) >= 0.5 * dp - tol
     if case.paddle.type != "none":
         keep &= px > paddle_x + 0.25 * dp
     for ob in fl.obstacles:
@@ -509,6 +515,17 @@ def _fluid_points(case: Case, bed, bnd, paddle_x: float):
     dmin = _min_distance(px, pz, bnd["x"], bnd["z"], max(wa.clearance * dp, 1e-12))
     keep = dmin > wa.clearance * dp
     return px[keep], pz[keep], level[keep], vol[keep]
+
+
+def _polyline_distance(px: np.ndarray, pz: np.ndarray, lx: np.ndarray, lz: np.ndarray) -> np.ndarray:
+    """Distance from each point to the nearest segment of the polyline (lx, lz)."""
+    out = np.full(px.shape, np.inf)
+    for x0, z0, x1, z1 in zip(lx[:-1], lz[:-1], lx[1:], lz[1:]):
+        ex, ez = x1 - x0, z1 - z0
+        ll = ex * ex + ez * ez
+        t = np.clip(((px - x0) * ex + (pz - z0) * ez) / ll, 0.0, 1.0) if ll > 0.0 else np.zeros(px.shape)
+        out = np.minimum(out, np.hypot(px - x0 - t * ex, pz - z0 - t * ez))
+    return out
 
 
 def _inside_polygon(x: np.ndarray, z: np.ndarray, poly) -> np.ndarray:

@@ -25,7 +25,7 @@ from . import paddle as pad
 from .case import Case, bed_height
 from .engine import Engine
 from .errors import InputError, InstabilityError
-from .geometry import build_particles
+from .geometry import FLUID, build_particles
 from .output import RunWriter
 from .probes import Probes
 
@@ -135,6 +135,7 @@ class Run:
         self.wall_before = 0.0      # wall time of the run before its last restart
         self._last_checkpoint_wall = self.wall_start
         self.stop_requested = False
+        self.settled = False
 
     def attach_output(self, out_dir: str | Path, legacy: bool = False, resume: bool = False) -> None:
         """Write results to out_dir (created; run.h5, case.toml, legacy files).  With resume,
@@ -223,6 +224,45 @@ class Run:
             self.n_snapshots += 1
             self.next_snapshot = self.n_snapshots * self.case.time.snapshot_interval
 
+    def settle(self) -> None:
+        """Let the water settle before t = 0 (time.settle): the paddle and gates held at
+        rest, the fluid's velocity damped, du/dt = ... - u / tau, for time.settle seconds;
+        then the clock, the step count and the velocities start again from zero.  A lattice
+        of particles under its own weight is not at rest: its rows slide and the particles
+        rearrange over a second or two, and the motion that leaves dies out only slowly
+        (docs/validation.md, still water); here it happens before the waves start."""
+        tm = self.case.time
+        eng = self.engine
+        hold = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)     # every controller's displacement at rest
+        log.info("settling: %.2f s with the fluid's velocity damped (time constant %.2f s)",
+                 tm.settle, tm.settle_time_constant)
+        t = 0.0
+        while t < tm.settle - 1e-12:
+            dt = min(self.dt, tm.settle - t) if tm.settle - t > 0.5 * self.dt else self.dt
+            for name in self.controllers:
+                eng.set_motion(self.group_index[name], hold, hold)
+            dt_next = eng.step(dt)
+            if not (dt_next >= tm.dt_floor):
+                raise InstabilityError(f"time step collapsed to {dt_next:.3e} s while settling, "
+                                       f"{t:.3f} s into it")
+            fluid = eng.kind == FLUID         # the arrays are re-sorted as the run goes
+            damp = math.exp(-dt / tm.settle_time_constant)
+            eng.u[fluid] *= damp
+            eng.w[fluid] *= damp
+            t += dt
+            self.dt = dt_next
+        fluid = eng.kind == FLUID
+        log.info("settled: the fastest particle at %.2e m/s when released", float(
+            np.sqrt(eng.u[fluid] ** 2 + eng.w[fluid] ** 2).max()) if fluid.any() else 0.0)
+        eng.u[fluid] = 0.0
+        eng.w[fluid] = 0.0
+        eng.time = 0.0
+        eng.step_number = 0
+        counters = eng.counters()
+        counters["verlet_started"] = 0        # the integrator starts afresh
+        eng.set_counters(counters)
+        self.settled = True
+
     def step(self) -> None:
         """One time step with the paddle corrections applied between steps."""
         t, dt = self.engine.time, self.dt
@@ -251,6 +291,8 @@ class Run:
         t_end = self.case.time.t_end if t_end is None else t_end
         status, message = "completed", "run completed"
         if self.engine.step_number == 0 and self.engine.time == 0.0:
+            if self.case.time.settle > 0.0 and not self.settled:
+                self.settle()
             self._sample_and_write(0.0)
         last_log = _time.perf_counter()
         try:

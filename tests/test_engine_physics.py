@@ -2,6 +2,7 @@
 The Case1 dam break against SPHysics is in test_legacy.py."""
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -201,3 +202,46 @@ def test_mdbc_piston_holds_the_fluid_in_front_of_it():
     e.z[f[0]] = -0.3 * s
     e.x[f[1]] = e.x[e.kind == 2].max() - 0.3 * s
     assert run.probes.inside_solids() == 2
+
+
+def test_still_water_tank_with_the_recommended_setup():
+    """The same tank with the flume's recommended set-up, read from
+    cases/breakwater_recommended.toml (mDBC walls, Wendland kernel, artificial viscosity at
+    its alpha = 0.01, Fourtakas diffusion, the damped settling before t = 0): from 1 s to 2 s
+    after the start, the 99th percentile of the particles' speed under 0.005 sqrt(g d) and
+    the fastest particle under 0.02 sqrt(g d) (the criteria of the still-water validation in
+    the breakwater flume), nothing through the walls, the level flat."""
+    import tomllib
+    rec = tomllib.loads((REPO / "cases" / "breakwater_recommended.toml").read_text())
+    physics = "\n".join(f"{k} = {json.dumps(v)}" for k, v in rec["physics"].items() if k != "boundary")
+    text = still_water_case(rec["physics"]["boundary"], dp=0.01, t_end=2.0, extra=physics)
+    text = text.replace("[particles]\n", "[particles]\n" + "".join(
+        f"{k} = {rec['particles'][k]}\n" for k in ("h_coefficient", "wall_layers")))
+    text = text.replace("[time]\n", "[time]\n" + "".join(
+        f"{k} = {rec['time'][k]}\n" for k in ("settle", "settle_time_constant")))
+    case = case_from_text(text)
+    assert case.physics.alpha <= 0.01 and case.time.settle > 0.0
+    run = Run(case, threads=2)
+    e = run.engine
+    d, g, dp = 0.5, 9.81, 0.01
+    v = math.sqrt(g * d)
+    p99, vmax, crossed = [], [], []
+
+    def check(r):
+        f = r.engine.kind == 0
+        x, z = r.engine.x[f], r.engine.z[f]
+        crossed.append(int(np.sum((x <= 0.0) | (x >= 1.0) | (z <= 0.0))))
+        if r.engine.time >= 1.0 - 1e-9:
+            speed = np.hypot(r.engine.u[f], r.engine.w[f])
+            p99.append(np.percentile(speed, 99))
+            vmax.append(speed.max())
+
+    res = run.run(callback=check)
+    assert res.status == "completed", res.message
+    assert len(p99) >= 2
+    assert max(p99) < 0.005 * v, f"99th percentile of |u| = {max(p99):.4f} m/s"
+    assert max(vmax) < 0.02 * v, f"max |u| = {max(vmax):.4f} m/s"
+    assert max(crossed) == 0 and e.statistics().dropped == 0
+    levels = e.free_surface(np.linspace(0.1, 0.9, 17))
+    assert np.all(np.isfinite(levels))
+    assert levels.max() - levels.min() < 0.5 * dp

@@ -1058,8 +1058,8 @@ PAPER_CASE = REPO / "cases" / "breakwater.toml"
 
 def recommended_overrides() -> list[str]:
     """--set arguments that give another case the recommended set-up: the [physics] table of
-    cases/breakwater_recommended.toml (with the density filter off) and its kernel support
-    and wall layers, so that the case file stays the one place that defines it."""
+    cases/breakwater_recommended.toml (with the density filter off), its kernel support and
+    wall layers and its settling, so that the case file stays the one place that defines it."""
     import tomllib
     rec = tomllib.loads(RECOMMENDED_CASE.read_text())
     out = []
@@ -1069,6 +1069,9 @@ def recommended_overrides() -> list[str]:
     for key in ("h_coefficient", "wall_layers"):
         if key in rec["particles"]:
             out += ["--set", f"particles.{key}={rec['particles'][key]}"]
+    for key in ("settle", "settle_time_constant"):
+        if key in rec["time"]:
+            out += ["--set", f"time.{key}={rec['time'][key]}"]
     return out
 
 
