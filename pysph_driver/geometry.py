@@ -8,9 +8,10 @@ Conventions (close to the SPHysics generator so that decks compare):
 - dynamic boundaries: two staggered layers, the inner on the line, the outer half a spacing
   outside and shifted half a spacing along it (plus a particle on the bisector of convex
   corners), mass rho0 s^2 / 2;
-- fluid points are lattice points inside the water, at least half a spacing from the bed
-  line (in front of the face of layered walls) and farther than ``clearance * dp`` from
-  every boundary particle; hydrostatic Tait density
+- fluid points are lattice points inside the water, above the bed's face (each column of
+  the square lattice as deep as the water over the face, remainders carried along a slope)
+  and farther than ``clearance * dp`` from every boundary particle; with mDBC walls the
+  face lies on the case's lines and the lattice half a spacing off them; hydrostatic Tait density
   rho = rho0 (1 + rho0 g (z_s - z) / B)^(1/gamma) with z_s the level of the water body;
   mass rho dp^2 (SC) or rho dp^2 / 2 (BCC).
 """
@@ -28,6 +29,21 @@ from .errors import InputError
 log = logging.getLogger(__name__)
 
 FLUID, FIXED, MOVING = 0, 1, 2
+
+# walls built of layers of particles, whose face (where the water meets them) lies half a
+# boundary spacing in front of the first layer
+LAYERED_WALLS = ("dynamic", "extrapolated", "mdbc")
+# layered walls whose face is put on the case's lines (the first layer half a spacing
+# behind them); the others have their first layer on the lines
+FACE_ON_LINE = ("mdbc",)
+
+
+def face_offset(case: Case) -> float:
+    """How far the walls' face lies in front of the case's lines (m)."""
+    ph = case.physics
+    if ph.boundary in LAYERED_WALLS and ph.boundary not in FACE_ON_LINE:
+        return 0.5 * case.particles.boundary_spacing * case.particles.dp
+    return 0.0
 
 
 @dataclass
@@ -333,12 +349,17 @@ def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
     fl, wa, ph = case.flume, case.water, case.physics
     dp = case.particles.dp
     s = case.particles.boundary_spacing * dp
-    dynamic = ph.boundary in ("dynamic", "extrapolated", "mdbc")     # layers of wall particles
+    dynamic = ph.boundary in LAYERED_WALLS
     staggered = case.particles.wall_layers == 0
     layers = case.particles.wall_layers or 2
     b = _Builder(s, dynamic, layers, staggered)
     bed = [list(p) for p in fl.bed]
     pa = case.paddle
+    # mDBC: the walls' face (half a spacing in front of the first layer, where the particles
+    # are mirrored) lies on the case's lines, so that the crest, the wall and the paddle
+    # stand where the case puts them (with the first layer on the line, the crest would
+    # stand half a spacing higher for the water, the water over it that much shallower)
+    face_on_line = ph.boundary in FACE_ON_LINE
     paddle_x = pa.x if motion_x0 is None else motion_x0
 
     # bed extension behind the paddle, so that the moving paddle never opens a gap
@@ -359,7 +380,7 @@ def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
     if fl.right_wall:
         pts.append((bed[-1][0], fl.height))
         names.append(fl.right_wall_name)
-    b.polyline(pts, names, fluid_left=True)
+    b.polyline(_offset_outline(pts, -0.5 * s) if face_on_line else pts, names, fluid_left=True)
     # vertical walls inside the tank (two faces)
     for w in fl.walls:
         zb = w.z_bottom if w.z_bottom is not None else bed_height(bed, w.x)
@@ -393,7 +414,8 @@ def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
             # mDBC walls do not repel: a gap between the paddle's foot and the bed would let
             # fluid in, where the wall particles' ghost nodes lie in solid.  The paddle's
             # layers reach down into the bed's instead (wall-wall pairs are never formed).
-            b.column(paddle_x, zb - layers * s, zt, 1.0, g, MOVING)
+            # (its face on the paddle's x, as for the tank's outline)
+            b.column(paddle_x - 0.5 * s, zb - layers * s, zt, 1.0, g, MOVING)
         else:
             b.column(paddle_x, zb, zt, 1.0, g, MOVING, skip_first=dynamic)
 
@@ -453,6 +475,11 @@ def _fluid_points(case: Case, bed, bnd, paddle_x: float):
     fl, wa = case.flume, case.water
     dp = case.particles.dp
     ax, az = wa.anchor
+    face_on_line = case.physics.boundary in FACE_ON_LINE
+    if face_on_line:
+        # the walls' face on the lines: the lattice half a spacing off them, so that the
+        # first row and column stand half a spacing in front of a face through the anchor
+        ax, az = ax + 0.5 * dp, az + 0.5 * dp
     tol = 1e-9 * max(1.0, abs(bed[-1][0]))
     if wa.regions:
         boxes = [list(r) for r in wa.regions]
@@ -496,16 +523,25 @@ def _fluid_points(case: Case, bed, bnd, paddle_x: float):
     _, first = np.unique(key, axis=0, return_index=True)
     first.sort()
     px, pz, level, vol = px[first], pz[first], level[first], vol[first]
-    # above the bed, behind nothing solid
+    # above the bed's face (on the bed line for mDBC walls, else half a boundary spacing in
+    # front of it, where the first row stands a spacing from the line on a flat bed),
+    # behind nothing solid
     bed_x = np.array([p[0] for p in bed]); bed_z = np.array([p[1] for p in bed])
-    zbed = np.interp(px, bed_x, bed_z)
-    keep = pz > zbed + 0.25 * dp
-    keep &= (px > bed_x[0]) & (px < bed_x[-1])
-    # and in front of the bed's face, half a spacing out from the boundary line (where the
-    # fluid's first row stands a spacing away on a flat bed): on a slope the lattice's
-    # staircase would otherwise leave points behind the face, which the wall pushes out at
-    # the start (a settling flow down the slope in still water)
-    keep &= _polyline_distance(px, pz, bed_x, bed_z) >= 0.5 * dp - tol
+    face = bed if face_on_line else _offset_outline(bed, 0.5 * case.particles.boundary_spacing * dp)
+    face_x = np.array([p[0] for p in face]); face_z = np.array([p[1] for p in face])
+    zface = np.interp(px, face_x, face_z)
+    if wa.lattice == "sc":
+        # each column as deep as the water above the face: on a slope the lattice's
+        # staircase leaves the lowest point anywhere from on the face to a spacing above it,
+        # and the wall pushes the water out of its gaps or into them at the start (a
+        # settling flow down the slope in still water)
+        keep = _column_fill(px, pz, zface, dp)
+    else:
+        keep = pz > zface - 0.25 * dp
+    if face_on_line:
+        keep &= (px > bed_x[0] + 0.25 * dp - tol) & (px < bed_x[-1] - 0.25 * dp + tol)
+    else:
+        keep &= (px > bed_x[0]) & (px < bed_x[-1])
     if case.paddle.type != "none":
         keep &= px > paddle_x + 0.25 * dp
     for ob in fl.obstacles:
@@ -517,15 +553,46 @@ def _fluid_points(case: Case, bed, bnd, paddle_x: float):
     return px[keep], pz[keep], level[keep], vol[keep]
 
 
-def _polyline_distance(px: np.ndarray, pz: np.ndarray, lx: np.ndarray, lz: np.ndarray) -> np.ndarray:
-    """Distance from each point to the nearest segment of the polyline (lx, lz)."""
-    out = np.full(px.shape, np.inf)
-    for x0, z0, x1, z1 in zip(lx[:-1], lz[:-1], lx[1:], lz[1:]):
-        ex, ez = x1 - x0, z1 - z0
-        ll = ex * ex + ez * ez
-        t = np.clip(((px - x0) * ex + (pz - z0) * ez) / ll, 0.0, 1.0) if ll > 0.0 else np.zeros(px.shape)
-        out = np.minimum(out, np.hypot(px - x0 - t * ex, pz - z0 - t * ez))
+def _offset_outline(pts: list, distance: float) -> list:
+    """The outline moved `distance` along its normals (to the left of the walking direction,
+    positive): each inner vertex where the two moved segments meet, each end along its
+    segment's normal."""
+    p = np.asarray(pts, float)
+    t = np.diff(p, axis=0)
+    t /= np.hypot(t[:, 0], t[:, 1])[:, None]
+    n = np.column_stack([-t[:, 1], t[:, 0]])
+    out = []
+    for i in range(len(p)):
+        if i == 0 or i == len(p) - 1:
+            d = n[0] if i == 0 else n[-1]
+        else:
+            a, c = n[i - 1], n[i]
+            d = (a + c) / (1.0 + float(a @ c))     # the corner of the two moved lines
+        out.append((float(p[i, 0] + distance * d[0]), float(p[i, 1] + distance * d[1])))
     return out
+
+
+def _column_fill(px: np.ndarray, pz: np.ndarray, zface: np.ndarray, dp: float) -> np.ndarray:
+    """Mask of the lattice points to fill, column by column from the top down: as many as
+    the water between the column's top (its highest point plus half a spacing) and the face
+    below it holds (zface, at the column's x), the remainders carried from column to column
+    so that the water's volume over a slope is right however the lattice meets it (1-D
+    error diffusion), and no point more than a quarter spacing behind the face."""
+    keep = np.zeros(px.shape, bool)
+    col = np.round(px / (1e-6 * dp)).astype(np.int64)
+    order = np.lexsort((-pz, col))          # by column, each from the top down
+    starts = np.flatnonzero(np.r_[True, col[order][1:] != col[order][:-1]])
+    ends = np.r_[starts[1:], order.size]
+    carry = 0.0
+    for a, b in zip(starts, ends):
+        idx = order[a:b]
+        zf = zface[idx[0]]
+        target = (pz[idx[0]] + 0.5 * dp - zf) / dp
+        available = int(np.count_nonzero(pz[idx] > zf - 0.25 * dp))
+        n = min(max(int(math.floor(target + carry + 0.5)), 0), available)
+        carry = min(max(carry + target - n, -0.5), 0.5)
+        keep[idx[:n]] = True
+    return keep
 
 
 def _inside_polygon(x: np.ndarray, z: np.ndarray, poly) -> np.ndarray:

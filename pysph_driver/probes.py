@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .geometry import LAYERED_WALLS, face_offset
+
 
 @dataclass
 class Series:
@@ -55,7 +57,6 @@ class Series:
 PADDLE_FIELDS = ("x", "u", "u_target", "eta_target", "eta_measured", "eta_reflected")
 MONITOR_FIELDS = ("inside_solids", "fluid_volume")
 MONITOR_UNITS = {"inside_solids": "particles", "fluid_volume": "m^2"}
-LAYERED_WALLS = ("dynamic", "extrapolated", "mdbc")   # walls whose face is half a spacing in front
 
 
 class Probes:
@@ -113,9 +114,11 @@ class Probes:
         cross them (the wall's face, plus half a particle spacing)."""
         fl, dp = case.flume, case.particles.dp
         s = case.particles.boundary_spacing * dp
-        face = 0.5 * s if case.physics.boundary in LAYERED_WALLS else 0.0
         bed = np.asarray(fl.bed, float)
-        return {"bed_x": bed[:, 0], "bed_z": bed[:, 1], "margin": 0.5 * dp - face,
+        # the bed and end walls by their lines, the moving piston by its first layer
+        piston_face = 0.5 * s if case.physics.boundary in LAYERED_WALLS else 0.0
+        return {"bed_x": bed[:, 0], "bed_z": bed[:, 1], "margin": 0.5 * dp - face_offset(case),
+                "piston_margin": 0.5 * dp - piston_face,
                 "left": bed[0, 0] if fl.left_wall else None, "right": bed[-1, 0] if fl.right_wall else None,
                 "piston": case.paddle.type == "piston"}
 
@@ -134,7 +137,7 @@ class Probes:
         if g["piston"] and self.paddle is not None:
             paddle = e.kind == 2
             if paddle.any():
-                inside |= x < float(e.x[paddle].max()) - m
+                inside |= x < float(e.x[paddle].max()) - g["piston_margin"]
         return int(np.count_nonzero(inside))
 
     def fluid_volume(self) -> float:

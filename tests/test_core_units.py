@@ -141,9 +141,10 @@ def test_partial_filter_only_inside_zones(method):
 
 def test_wall_depth_of_layered_walls():
     """Layered walls (wall_layers = 3 at the boundary spacing dp): the wall's face lies half a
-    spacing in front of the layer on the boundary line, so the bed's layers are 0.5, 1.5 and
-    2.5 dp deep, the paddle's as well, and a single repulsive layer 0.5 dp; mDBC mirrors
-    each particle through the face by twice its depth along its normal."""
+    spacing in front of its first layer, so the bed's layers are 0.5, 1.5 and 2.5 dp deep,
+    the paddle's as well, and a single repulsive layer 0.5 dp; mDBC puts the face on the
+    bed line (z = 0; the first layer at -dp/2) and mirrors each particle through it by twice
+    its depth along its normal."""
     from pysph_driver.case import case_from_text
     from conftest import still_water_case
     dp = 0.02
@@ -153,8 +154,12 @@ def test_wall_depth_of_layered_walls():
         bed = (p.kind != 0) & (p.x > 0.2) & (p.x < 0.8)
         got = sorted({round(v / dp, 6) for v in p.wall_depth[bed]})
         assert got == depths, (boundary, got)
-        # the depth is the distance behind the face along the normal: ghost nodes of the bed
-        # stand as high above the face as the particles lie below it
-        zg = p.z[bed] + 2.0 * p.wall_depth[bed] * p.nz[bed]
-        assert np.allclose(zg - 0.5 * dp, 0.5 * dp - p.z[bed])
+        if boundary == "mdbc":
+            assert np.isclose(p.z[bed].max(), -0.5 * dp)
+            # the depth is the distance behind the face along the normal: ghost nodes of
+            # the bed stand as high above the face as the particles lie below it
+            zg = p.z[bed] + 2.0 * p.wall_depth[bed] * p.nz[bed]
+            assert np.allclose(zg, -p.z[bed])
+            # the water stands on the face: its first row half a spacing above it
+            assert np.isclose(p.z[p.kind == 0].min(), 0.5 * dp)
     assert np.all(p.wall_depth[p.kind == 0] == 0.0)

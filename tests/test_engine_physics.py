@@ -128,24 +128,31 @@ def test_fourtakas_diffusion_leaves_a_hydrostatic_column_alone():
 
 def test_mdbc_walls_hold_the_hydrostatic_pressure():
     """mDBC walls (English et al. 2022, free slip): the bed's top layer takes the density the
-    fluid at its ghost node implies, extrapolated with the first-order correction: after 1 s
-    of still water (dp = 0.02 m, started hydrostatic) its pressure is rho g (d - z) to within
-    2 %, the fluid row above the bed within 3 %, the surface level to 3 mm (the lattice's
-    rearrangement near the bed at about 0.5 s sets off a sloshing of about 1 mm that free-slip
-    walls do not damp), and nothing crosses the walls."""
+    fluid at its ghost node implies, extrapolated with the first-order correction.  In still
+    water (dp = 0.02 m, started hydrostatic, the walls' face on the bed line and the water
+    0.5 m over it) the top layer's pressure, averaged over 0.5-1 s (the lattice's
+    rearrangement near the bed makes it swing by 3-5 % from one 0.1 s to the next), is
+    rho g (d - z) at its own depth, half a spacing under the face, to within 2 %, the fluid
+    row above the bed within 3 %, the surface level to 3 mm (the rearrangement at about
+    0.5 s sets off a sloshing of about 1 mm that free-slip walls do not damp), and nothing
+    crosses the walls."""
     text = still_water_case("mdbc", dp=0.02, t_end=1.0, extra='viscosity = "artificial"\nalpha = 0.3')
     run = Run(case_from_text(text), threads=2)
-    res = run.run()
-    assert res.status == "completed", res.message
     e = run.engine
     d, g = 0.5, 9.81
-    top = (e.kind != 0) & (np.abs(e.z) < 1e-9) & (e.x > 0.1) & (e.x < 0.9)
-    wall = np.mean(e.p[top] / (1000.0 * g * (d - e.z[top])))
-    assert abs(wall - 1.0) < 0.02, wall
+    wall, row = [], []
+    for t in (0.5, 0.6, 0.7, 0.8, 0.9, 1.0):
+        res = run.run(t)
+        assert res.status in ("running", "completed"), res.message
+        # the top layer, half a spacing under the bed line (the walls' face lies on the line)
+        top = (e.kind != 0) & (np.abs(e.z + 0.01) < 1e-9) & (e.x > 0.1) & (e.x < 0.9)
+        assert top.sum() > 30
+        wall.append(np.mean(e.p[top] / (1000.0 * g * (d - e.z[top]))))
+        bottom = (e.kind == 0) & (e.z < 2.0 * 0.02)
+        row.append(np.mean(e.p[bottom] / (1000.0 * g * (d - e.z[bottom]))))
+    assert abs(np.mean(wall) - 1.0) < 0.02, wall
+    assert abs(np.mean(row) - 1.0) < 0.03, row
     f = e.kind == 0
-    bottom = f & (e.z < 2.0 * 0.02)
-    ratio = np.mean(e.p[bottom] / (1000.0 * g * (d - e.z[bottom])))
-    assert abs(ratio - 1.0) < 0.03, ratio
     levels = e.free_surface(np.linspace(0.1, 0.9, 17))
     assert levels.max() - levels.min() < 0.003, levels
     assert np.all((e.x[f] > 0.0) & (e.x[f] < 1.0) & (e.z[f] > 0.0)) and e.statistics().dropped == 0
@@ -182,8 +189,10 @@ def test_mdbc_piston_holds_the_fluid_in_front_of_it():
     case = load_case(str(REPO / "cases" / "flat_flume.toml"),
                      ['physics.boundary="mdbc"', "particles.dp=0.02", "flume.bed=[[0.0, 0.0], [4.0, 0.0]]",
                       "time.t_end=3.0", "probes.gauges=[1.0]"])
+    from pysph_driver.geometry import face_offset
     run = Run(case, threads=2)
     s = case.particles.boundary_spacing * case.particles.dp
+    bed_face = face_offset(case)       # the bed's face above its line (0: mDBC's is on it)
     worst_x, worst_z = np.inf, np.inf
     for t in np.arange(0.25, 3.0 + 1e-9, 0.25):
         assert run.run(float(t)).status in ("running", "completed")
@@ -192,15 +201,15 @@ def test_mdbc_piston_holds_the_fluid_in_front_of_it():
         face = e.x[paddle].max() + 0.5 * s
         f = e.kind == 0
         worst_x = min(worst_x, float((e.x[f] - face).min()))
-        worst_z = min(worst_z, float(e.z[f].min() - 0.5 * s))
+        worst_z = min(worst_z, float(e.z[f].min() - bed_face))
     assert worst_x > -0.25 * s, worst_x
     assert worst_z > -0.25 * s, worst_z
     assert e.statistics().dropped == 0
     # the run's own monitor agrees, and counts a particle put into the bed and one behind the paddle
     assert run.probes.inside_solids_max == 0
     f = np.flatnonzero(e.kind == 0)
-    e.z[f[0]] = -0.3 * s
-    e.x[f[1]] = e.x[e.kind == 2].max() - 0.3 * s
+    e.z[f[0]] = bed_face - 0.8 * s
+    e.x[f[1]] = e.x[e.kind == 2].max() - 0.3 * s      # 0.8 s behind the paddle's face
     assert run.probes.inside_solids() == 2
 
 

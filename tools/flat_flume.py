@@ -101,7 +101,8 @@ def analyse(run_dir: Path) -> dict:
     met_gen = generation is not None and abs(generation - 1.0) <= GENERATION
     ph = case["physics"]
     return {"run": str(run_dir), "dp": dp, "target_height": float(wave["height"]),
-            "configuration": {k: ph[k] for k in ("kernel", "viscosity", "alpha", "boundary", "density_diffusion")},
+            "configuration": {**{k: ph[k] for k in ("kernel", "viscosity", "alpha", "boundary", "density_diffusion")},
+                              "settle": float(case["time"].get("settle", 0.0))},
             "gauges": [float(x) for x in xg], "heights": heights,
             "windows": [[float(a), float(b)] for a, b in zip(t0, t1)],
             "ratio_to_first": ratios, "biesel_height": h_biesel, "generation_ratio": generation,

@@ -6,7 +6,9 @@ The breakwater case (cases/breakwater.toml, or another case given) with the padd
 maximum of the fluid particles' speed against 0.005 and 0.02 sqrt(g d); the free surface at
 the case's gauges against its level at t = 0 (within 1 mm); the fluid particles inside a
 solid (the run's monitor, none allowed); the horizontal force on the breakwater wall against
-the hydrostatic force on the part above the crest, rho g h^2 / 2 (within 2 %).
+the hydrostatic force on the part above the crest, rho g h^2 / 2 (within 2 %), h the height
+over the crest of the level the gauges read at t = 0 (the still-water depth rounded to the
+lattice's rows).
 
     python tools/still_water.py run CASE --out DIR [--dp 0.01] [--set key=value ...] [--threads 2]
     python tools/still_water.py analyse DIR [DIR ...] [--json FILE]
@@ -64,17 +66,22 @@ def analyse(run_dir: Path) -> dict:
             force = float(np.mean(np.abs(fx[lf])))
         bed = np.asarray(case["flume"]["bed"], float)
         crest = float(bed[-1, 1])
-        h = d - crest
+        # the water level the flume has (the lattice's: d rounded to the particle rows),
+        # as its gauges read it at t = 0, over the crest the case draws
+        zero = f["gauges"].attrs.get("zero")
+        level0 = float(np.mean(zero)) if zero is not None and np.all(np.isfinite(zero)) else d
+        h = level0 - crest
         hydro = rho0 * g * h * h / 2.0
         run = {k: (val.item() if hasattr(val, "item") else val) for k, val in f["run"].attrs.items()}
         prov = {"commit": str(f.attrs.get("code_version", "not recorded")), "cpu": str(f.attrs.get("cpu", "")),
                 "threads": run.get("threads"), "wall_time_s": run.get("wall_time"), "status": run.get("status")}
         ph = case["physics"]
     res = {"run": str(run_dir), "dp": float(case["particles"]["dp"]),
-           "configuration": {k: ph[k] for k in ("kernel", "viscosity", "alpha", "boundary", "density_diffusion")},
+           "configuration": {**{k: ph[k] for k in ("kernel", "viscosity", "alpha", "boundary", "density_diffusion")},
+                              "settle": float(case["time"].get("settle", 0.0))},
            "speed_p99_max": max(p99) / v, "speed_max": max(vmax) / v, "level_deviation_m": level,
            "inside_solids_max": int(np.max(inside)) if inside.size else None,
-           "wall_force": force, "wall_force_hydrostatic": hydro,
+           "wall_force": force, "wall_force_hydrostatic": hydro, "initial_level_m": level0,
            "wall_force_ratio": None if force is None else force / hydro,
            "provenance": prov}
     res["criteria"] = {

@@ -92,16 +92,26 @@ SO_CASES = {
 }
 
 
+RECOMMENDED_CASE = REPO / "cases" / "breakwater_recommended.toml"
+PAPER_CASE = REPO / "cases" / "breakwater.toml"
+
+
 def _complete(run_dir: Path) -> bool:
+    """Whether run_dir holds a completed run made by the current code (a run of another
+    code version is made again, so that a section never mixes two)."""
     import h5py
     p = run_dir / "run.h5"
     if not p.exists():
         return False
     try:
         with h5py.File(p, "r") as fh:
-            return fh["run"].attrs.get("status") == "completed"
+            if fh["run"].attrs.get("status") != "completed":
+                return False
+            made = str(fh.attrs.get("code_version", ""))
     except (OSError, KeyError):
         return False
+    commit = made.split("+")[0]
+    return bool(commit) and "+" not in made and _code_unchanged(commit) is True
 
 
 # the run directories of the section being made, for its provenance record
@@ -255,19 +265,24 @@ def generation(dp: float, threads: int) -> dict:
             "control": "absorbing", "length": GEN_LENGTH, "t_end": GEN_T_END}
 
 
-def breakwater(dp: float, tmax: float, threads: int) -> dict:
+def breakwater(dp: float, tmax: float, threads: int, case: Path = PAPER_CASE, prefix: str = "breakwater",
+               figures: bool = True) -> dict:
+    """The breakwater case with and without absorption; the paper's figures and the full
+    table for the paper's case (figures), the numbers only otherwise."""
     from pysph_driver import report
-    out_a = RUNS / f"breakwater_absorbing_dp{dp:g}"
-    out_b = RUNS / f"breakwater_none_dp{dp:g}"
+    out_a = RUNS / f"{prefix}_absorbing_dp{dp:g}"
+    out_b = RUNS / f"{prefix}_none_dp{dp:g}"
     common = ["--dp", str(dp), "--tmax", str(tmax)]
-    wall_a = _run(REPO / "cases" / "breakwater.toml", out_a, common + ["--set", "paddle.control=absorbing"], threads)
-    wall_b = _run(REPO / "cases" / "breakwater.toml", out_b, common + ["--set", "paddle.control=none"], threads)
+    wall_a = _run(case, out_a, common + ["--set", "paddle.control=absorbing"], threads)
+    wall_b = _run(case, out_b, common + ["--set", "paddle.control=none"], threads)
     window = (15.0, tmax) if tmax > 20 else None
-    text = report.analyse_run(out_a / "run.h5", window=window, figures=FIGS, against=out_b / "run.h5")
-    # the table names runs and figures relative to the repository (runs/ may be a link elsewhere)
-    for runs in {RUNS.resolve(), RUNS.absolute()}:
-        text = text.replace(f"{runs}/", "docs/validation/runs/")
-    text = text.replace(f"{REPO}/", "")
+    text = ""
+    if figures:
+        text = report.analyse_run(out_a / "run.h5", window=window, figures=FIGS, against=out_b / "run.h5")
+        # the table names runs and figures relative to the repository (runs/ may be a link elsewhere)
+        for runs in {RUNS.resolve(), RUNS.absolute()}:
+            text = text.replace(f"{runs}/", "docs/validation/runs/")
+        text = text.replace(f"{REPO}/", "")
     ra = report.analyse(out_a / "run.h5", window=window)
     rb = report.analyse(out_b / "run.h5", window=window)
 
@@ -288,8 +303,29 @@ def breakwater(dp: float, tmax: float, threads: int) -> dict:
                 "paddle_mean_x": r.paddle.get("mean_x", math.nan),
                 "paddle_drift": r.paddle.get("drift_change", math.nan),
                 "mean_eta_paddle": r.paddle.get("mean_eta", math.nan)}
-    return {"dp": dp, "tmax": tmax, "window": window, "absorbing": numbers(ra), "none": numbers(rb),
-            "wall_s": [wall_a, wall_b], "table": text}
+    out = {"dp": dp, "tmax": tmax, "window": window, "absorbing": numbers(ra), "none": numbers(rb),
+           "wall_s": [wall_a, wall_b]}
+    if figures:
+        out["table"] = text
+    else:
+        out["case"] = str(Path(case).relative_to(REPO)) if Path(case).is_relative_to(REPO) else str(case)
+        out["criteria"] = breakwater_criteria(out)
+    return out
+
+
+# the paper's results as the tolerances the coarse flume is held to (Didier & Neves 2012)
+BW_KR, BW_KR_TOL = 0.47, 0.05
+BW_FORCE, BW_FORCE_TOL = (130.0, 320.0), 0.15
+BW_VARIATION_WITH, BW_VARIATION_WITHOUT = 0.006, 0.015
+
+
+def breakwater_criteria(rec: dict) -> dict:
+    a, n = rec["absorbing"], rec["none"]
+    return {"Kr": abs(a["Kr_MF"] - BW_KR) <= BW_KR_TOL,
+            "force_with": abs(a["force_mean_peak"] / BW_FORCE[0] - 1.0) <= BW_FORCE_TOL,
+            "force_without": abs(n["force_mean_peak"] / BW_FORCE[1] - 1.0) <= BW_FORCE_TOL,
+            "variation_with": a["height_variation_2m"] <= BW_VARIATION_WITH,
+            "variation_without": n["height_variation_2m"] >= BW_VARIATION_WITHOUT}
 
 
 def _whole_wave_variation(stats) -> float:
@@ -1052,8 +1088,6 @@ def _tool(name: str):
     return mod
 
 
-RECOMMENDED_CASE = REPO / "cases" / "breakwater_recommended.toml"
-PAPER_CASE = REPO / "cases" / "breakwater.toml"
 
 
 def recommended_overrides() -> list[str]:
@@ -1125,7 +1159,7 @@ def breakwater_at_rest(dp: float, threads: int) -> dict:
 def store_records(results: dict, gen: dict | None = None, bw: dict | None = None, so: list | None = None,
                   ot: dict | None = None, irr: dict | None = None, dens: dict | None = None,
                   irr_short: dict | None = None, still: dict | None = None, dam: dict | None = None,
-                  prop: dict | None = None, rest: dict | None = None) -> None:
+                  prop: dict | None = None, rest: dict | None = None, bw_rec: dict | None = None) -> None:
     """Put the records just made into results (in place), under their keys; the aliases
     "overtopping" (the finest dp) and "irregular" (the finest repulsive-wall, quadratic-kernel
     wall-flume record) follow the records they copy."""
@@ -1164,6 +1198,8 @@ def store_records(results: dict, gen: dict | None = None, bw: dict | None = None
         results[f"propagation_dp{prop['dp']:g}"] = prop
     if rest is not None:
         results[f"breakwater_at_rest_dp{rest['dp']:g}"] = rest
+    if bw_rec is not None:
+        results[f"breakwater_recommended_dp{bw_rec['dp']:g}"] = bw_rec
 
 
 def _overtopping_runs(results: dict) -> list:
@@ -1710,7 +1746,8 @@ def _config_text(c: dict) -> str:
             "artificial": f"artificial viscosity alpha = {k.get('alpha', 'n/a')}"}.get(k["viscosity"], k["viscosity"])
     walls = {"repulsive": "repulsive walls", "mdbc": "mDBC walls"}.get(k["boundary"], f"{k['boundary']} walls")
     diff = {"fourtakas": ", Fourtakas diffusion", "molteni": ", delta-SPH"}.get(k["density_diffusion"], "")
-    return f"{kernel} kernel, {visc}, {walls}{diff}"
+    settle = f", {k['settle']:g} s settling" if k.get("settle") else ""
+    return f"{kernel} kernel, {visc}, {walls}{diff}{settle}"
 
 
 def _sec_propagation(res: dict) -> _Section | None:
@@ -1751,9 +1788,14 @@ def _sec_propagation(res: dict) -> _Section | None:
         lost = {name: 1.0 - c["ratio_to_first"]["4"] for name, c in p["configs"].items()}
         lines += ["", f"Heights at 0.5, 1, ..., 5.5 m (m) - {heights}. Figure: {figure}.", ""]
         if {"paper", "recommended"} <= set(lost):
+            kept = [n for n, c in p["configs"].items() if c["criteria"]["keep_3pc_at_1_to_4m"]]
+            low = [n for n, c in p["configs"].items() if c["generation_ratio"] is not None and c["generation_ratio"] < 1.0]
             lines += [f"Between 0.5 and 4 m the paper's set-up loses {_pct(lost['paper'], 0)} of the height, the "
-                      f"recommended one {_pct(lost['recommended'], 0)}; neither meets the 3 % asked at this dp, and both "
-                      "make less than Biesel's height at 0.5 m.", ""]
+                      f"recommended one {_pct(lost['recommended'], 0)}; "
+                      + ({0: "neither meets", 1: f"only the {kept[0] if kept else ''} one meets", 2: "both meet"}[len(kept)])
+                      + " the 3 % asked at this dp"
+                      + ({0: ".", 1: f"; the {low[0] if low else ''} one makes less than Biesel's height at 0.5 m.",
+                          2: ", and both make less than Biesel's height at 0.5 m."}[len(low)]), ""]
     return _Section("Wave propagation along a flat flume", lines + _provenance_block(res, keys), summary, keys)
 
 
@@ -1766,8 +1808,9 @@ def _sec_rest(res: dict) -> _Section | None:
              "the 99th percentile and the maximum of the fluid particles' speed at every snapshot (every 0.5 s) "
              "against 0.005 and 0.02 sqrt(g d) (8 and 32 mm/s); the free surface at the case's gauges against its "
              "level at t = 0 (within 1 mm); the fluid particles inside a solid (the run's monitor: none); the mean "
-             "horizontal force on the breakwater wall against rho g h^2 / 2 over the crest (h = 0.085 m: 35.4 N/m, "
-             "within 2 %).", ""]
+             "horizontal force on the breakwater wall against rho g h^2 / 2 over the crest, within 2 %, h the height "
+             "over the crest of the level the gauges read at t = 0 (the still-water depth, 0.266 m, rounded to the "
+             "lattice's rows; 0.085 m and 35.4 N/m for the case's depth).", ""]
     summary = []
     for key in keys:
         p = res[key]
@@ -1779,7 +1822,7 @@ def _sec_rest(res: dict) -> _Section | None:
             ok = all(c["criteria"].values())
             lines.append(f"| {name}: {_config_text(c)} | {c['speed_p99_max']:.4f} | {c['speed_max']:.4f} | "
                          f"{1e3 * c['level_deviation_m']:.2f} | {c['inside_solids_max']} | "
-                         f"{c['wall_force_ratio']:.3f} ({c['wall_force']:.1f} N/m) | {_yes(ok)} |")
+                         f"{c['wall_force_ratio']:.3f} ({c['wall_force']:.1f} / {c['wall_force_hydrostatic']:.1f} N/m) | {_yes(ok)} |")
             summary.append(("Still water, breakwater flume", f"{name} set-up, dp = {p['dp']:g} m: speeds, level, "
                             "leaks, wall force", "misses: " + ", ".join(k.replace("_", " ") for k, v in c["criteria"].items() if not v) if not all(c["criteria"].values()) else "all within",
                             "p99 < 8 mm/s, max < 32 mm/s, 1 mm, none, 2 %", ok, p))
@@ -1787,8 +1830,45 @@ def _sec_rest(res: dict) -> _Section | None:
     return _Section("Still water in the breakwater flume", lines + _provenance_block(res, keys), summary, keys)
 
 
+def _sec_breakwater_recommended(res: dict) -> _Section | None:
+    keys = sorted((k for k in res if k.startswith("breakwater_recommended_dp")), key=lambda k: res[k]["dp"])
+    if not keys:
+        return None
+    lines = ["`cases/breakwater_recommended.toml`: the breakwater flume of the section above with the recommended "
+             "set-up, 40 s with the absorbing paddle and with a plain piston, analysed in the same window. "
+             f"Criteria, from the paper's results: Kr (Mansard & Funke) {BW_KR} +- {BW_KR_TOL}; the wall force's mean "
+             f"per-wave peak within {BW_FORCE_TOL * 100:.0f} % of {BW_FORCE[0]:.0f} N/m with absorption and "
+             f"{BW_FORCE[1]:.0f} N/m without; the wave-height variation at x = 2 m at most {BW_VARIATION_WITH} m with "
+             f"absorption and at least {BW_VARIATION_WITHOUT} m without.", ""]
+    summary = []
+    for key in keys:
+        b = res[key]
+        a, n, c = b["absorbing"], b["none"], b["criteria"]
+        lines += [f"Command: `python tools/validate.py --only breakwater_recommended --dp {b['dp']:g} "
+                  f"--tmax {b['tmax']:g}`.", "",
+                  "| quantity | with absorption | without | criterion (with / without) | met |", "|---|---|---|---|---|",
+                  f"| reflection coefficient, Mansard & Funke | {a['Kr_MF']:.3f} | {n['Kr_MF']:.3f} | "
+                  f"{BW_KR} +- {BW_KR_TOL} / - | {_yes(c['Kr'])} |",
+                  f"| wall force, mean per-wave peak | {a['force_mean_peak']:.0f} N/m | {n['force_mean_peak']:.0f} N/m | "
+                  f"{BW_FORCE[0]:.0f} / {BW_FORCE[1]:.0f} N/m +- {BW_FORCE_TOL * 100:.0f} % | "
+                  f"{_yes(c['force_with'])} / {_yes(c['force_without'])} |",
+                  f"| wave-height variation at x = 2 m | {a['height_variation_2m']:.4f} m | "
+                  f"{n['height_variation_2m']:.4f} m | at most {BW_VARIATION_WITH} / at least {BW_VARIATION_WITHOUT} m | "
+                  f"{_yes(c['variation_with'])} / {_yes(c['variation_without'])} |",
+                  f"| mean wave height at x = 2 m | {a['H_mean_2m']:.4f} m | {n['H_mean_2m']:.4f} m | | |",
+                  f"| incident height (Mansard & Funke) | {a['H_incident']:.4f} m | {n['H_incident']:.4f} m | | |",
+                  f"| mean paddle position (drift) | {1000 * a['paddle_mean_x']:+.1f} mm | "
+                  f"{1000 * n['paddle_mean_x']:+.1f} mm | | |", ""]
+        summary.append(("Breakwater, recommended set-up", f"dp = {b['dp']:g} m: Kr, wall force with / without, "
+                        "height variation with / without",
+                        f"{a['Kr_MF']:.3f}; {a['force_mean_peak']:.0f} / {n['force_mean_peak']:.0f} N/m; "
+                        f"{a['height_variation_2m']:.4f} / {n['height_variation_2m']:.4f} m",
+                        "the paper's tolerances", all(c.values()), b))
+    return _Section("Breakwater with the recommended set-up", lines + _provenance_block(res, keys), summary, keys)
+
+
 _SECTIONS = (_sec_dam_break, _sec_generation, _sec_breakwater, _sec_second_order, _sec_irregular,
-             _sec_overtopping, _sec_density, _sec_propagation, _sec_rest)
+             _sec_overtopping, _sec_density, _sec_propagation, _sec_rest, _sec_breakwater_recommended)
 
 
 def _anchor(title: str) -> str:
@@ -1840,7 +1920,7 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description="The validation runs and docs/validation.md.")
     ap.add_argument("--only", choices=("dam_break", "generation", "breakwater", "second_order", "overtopping",
                                        "irregular", "irregular_absorption", "still_water", "density",
-                                       "propagation", "breakwater_at_rest"))
+                                       "propagation", "breakwater_at_rest", "breakwater_recommended"))
     ap.add_argument("--report", action="store_true",
                     help="rewrite the report from the records only (no runs)")
     ap.add_argument("--runs", type=Path, default=RUNS, help="directory of the runs")
@@ -1974,6 +2054,11 @@ def main(argv: list[str] | None = None) -> int:
         print("propagation along a flat flume:")
         made["prop"] = propagation(args.prop_dp, args.threads)
         made["prop"]["provenance"] = _provenance("propagation")
+    if args.only == "breakwater_recommended":   # two long runs: only on request
+        print("breakwater, recommended set-up:")
+        made["bw_rec"] = breakwater(args.dp, args.tmax, args.threads, RECOMMENDED_CASE, "breakwater_recommended",
+                                    figures=False)
+        made["bw_rec"]["provenance"] = _provenance("breakwater_recommended")
     if args.only == "breakwater_at_rest":   # two runs: only on request
         print("still water in the breakwater flume:")
         made["rest"] = breakwater_at_rest(args.rest_dp, args.threads)
