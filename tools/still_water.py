@@ -33,7 +33,7 @@ FORCE = 0.02               # relative
 # the run: the paddle still (wave.height must be > 0), snapshots of the speeds every 0.5 s
 STILL_ARGS = ["--tmax", str(T_END), "--set", "wave.height=1e-9", "--set", 'paddle.control="none"',
               "--set", "time.snapshot_interval=0.5", "--set", "output.snapshot_window=[]",
-              "--set", 'output.fields=["u", "w", "kind"]']
+              "--set", 'output.fields=["x", "z", "u", "w", "kind"]']
 
 
 def analyse(run_dir: Path) -> dict:
@@ -45,6 +45,7 @@ def analyse(run_dir: Path) -> dict:
         rho0 = float(case["physics"]["rho0"])
         v = math.sqrt(g * d)
         p99, vmax, times = [], [], []
+        fastest = None
         for key in sorted(f["snapshots"]):
             s = f["snapshots"][key]
             t = float(s.attrs["time"])
@@ -55,6 +56,9 @@ def analyse(run_dir: Path) -> dict:
             times.append(t)
             p99.append(float(np.percentile(sp, 99)))
             vmax.append(float(sp.max()))
+            if "x" in s and vmax[-1] >= max(vmax):       # where the fastest particle is
+                i = int(np.argmax(sp))
+                fastest = [t, float(s["x"][()][fl][i]), float(s["z"][()][fl][i])]
         tg, eta = f["gauges/time"][()], f["gauges/eta"][()]
         late = tg >= FROM - 1e-9
         level = float(np.abs(eta[:, late]).max()) if late.any() else math.nan
@@ -82,6 +86,7 @@ def analyse(run_dir: Path) -> dict:
            "speed_p99_max": max(p99) / v, "speed_max": max(vmax) / v, "level_deviation_m": level,
            "inside_solids_max": int(np.max(inside)) if inside.size else None,
            "wall_force": force, "wall_force_hydrostatic": hydro, "initial_level_m": level0,
+           "fastest_t_x_z": fastest,
            "wall_force_ratio": None if force is None else force / hydro,
            "provenance": prov}
     res["criteria"] = {
