@@ -1750,8 +1750,13 @@ def _config_text(c: dict) -> str:
     return f"{kernel} kernel, {visc}, {walls}{diff}{settle}"
 
 
+def _dp_keys(res: dict, prefix: str) -> list:
+    """The keys of the records kept per dp under prefix, coarsest first."""
+    return sorted((k for k in res if k.startswith(prefix)), key=lambda k: res[k]["dp"])
+
+
 def _sec_propagation(res: dict) -> _Section | None:
-    keys = sorted((k for k in res if k.startswith("propagation_dp")), key=lambda k: res[k]["dp"])
+    keys = _dp_keys(res, "propagation_dp")
     if not keys:
         return None
     lines = ["The 12 m flat flume of `cases/flat_flume.toml` (d = 0.266 m, H = 0.10 m, T = 1.3 s, plain piston, "
@@ -1788,19 +1793,18 @@ def _sec_propagation(res: dict) -> _Section | None:
         lost = {name: 1.0 - c["ratio_to_first"]["4"] for name, c in p["configs"].items()}
         lines += ["", f"Heights at 0.5, 1, ..., 5.5 m (m) - {heights}. Figure: {figure}.", ""]
         if {"paper", "recommended"} <= set(lost):
+            def names(which):
+                return " and ".join(f"the {n} set-up" for n in which) or "neither set-up"
             kept = [n for n, c in p["configs"].items() if c["criteria"]["keep_3pc_at_1_to_4m"]]
             low = [n for n, c in p["configs"].items() if c["generation_ratio"] is not None and c["generation_ratio"] < 1.0]
             lines += [f"Between 0.5 and 4 m the paper's set-up loses {_pct(lost['paper'], 0)} of the height, the "
-                      f"recommended one {_pct(lost['recommended'], 0)}; "
-                      + ({0: "neither meets", 1: f"only the {kept[0] if kept else ''} one meets", 2: "both meet"}[len(kept)])
-                      + " the 3 % asked at this dp"
-                      + ({0: ".", 1: f"; the {low[0] if low else ''} one makes less than Biesel's height at 0.5 m.",
-                          2: ", and both make less than Biesel's height at 0.5 m."}[len(low)]), ""]
+                      f"recommended one {_pct(lost['recommended'], 0)}. Kept within the 3 % asked at this dp: "
+                      f"{names(kept)}; less than Biesel's height at 0.5 m: {names(low)}.", ""]
     return _Section("Wave propagation along a flat flume", lines + _provenance_block(res, keys), summary, keys)
 
 
 def _sec_rest(res: dict) -> _Section | None:
-    keys = sorted((k for k in res if k.startswith("breakwater_at_rest_dp")), key=lambda k: res[k]["dp"])
+    keys = _dp_keys(res, "breakwater_at_rest_dp")
     if not keys:
         return None
     lines = ["The breakwater flume with the paddle still (wave height 1e-9 m) for 10 s, with the paper's set-up "
@@ -1831,7 +1835,7 @@ def _sec_rest(res: dict) -> _Section | None:
 
 
 def _sec_breakwater_recommended(res: dict) -> _Section | None:
-    keys = sorted((k for k in res if k.startswith("breakwater_recommended_dp")), key=lambda k: res[k]["dp"])
+    keys = _dp_keys(res, "breakwater_recommended_dp")
     if not keys:
         return None
     lines = ["`cases/breakwater_recommended.toml`: the breakwater flume of the section above with the recommended "
