@@ -192,6 +192,8 @@ class ForceRecord:
     names: list[str]
     fx: np.ndarray
     fz: np.ndarray
+    fx_mean: np.ndarray | None = None   # time mean over the steps since the previous sample
+    fx_max: np.ndarray | None = None    # largest value of those steps (None: not recorded)
 
     def on(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(fx, fz) of one structure."""
@@ -241,7 +243,8 @@ class Results:
             names = rf.force_names()
             self.force = ForceRecord(f.get("time", np.zeros(0)), names,
                                      f.get("fx", np.zeros((len(names), 0))),
-                                     f.get("fz", np.zeros((len(names), 0))))
+                                     f.get("fz", np.zeros((len(names), 0))),
+                                     f.get("fx_mean"), f.get("fx_max"))
             pr = rf.series("pressure")
             self.pressure = PressureRecord(pr.get("time", np.zeros(0)),
                                            pr.get("points", np.zeros((0, 2))),
@@ -257,8 +260,8 @@ class Results:
     @property
     def case(self):
         if self._case is None:
-            from .case import case_from_text
-            self._case = case_from_text(str(self.attrs["case_toml"]), str(self.path))
+            from .case import stored_case
+            self._case = stored_case(str(self.attrs["case_toml"]), str(self.path))
         return self._case
 
     @property

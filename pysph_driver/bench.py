@@ -214,11 +214,14 @@ DEVELOP_TIME = 5.0          # s of flume time before the timed part: after the 2
 
 def _state_key(case) -> str:
     """A short hash of the case as the engine sees it (after the overrides, without
-    time.t_end): two benchmarks share a developed state only if they would build the same run."""
+    time.t_end) and of the code version: two benchmarks share a developed state only if they
+    would build the same run with the same code (a restart refuses another code's checkpoint)."""
     import hashlib
     from .case import to_dict
+    from .provenance import code_version
     c = to_dict(case)
     c["time"].pop("t_end", None)
+    c["code_version"] = code_version()
     return hashlib.sha256(json.dumps(c, sort_keys=True, default=str).encode()).hexdigest()[:10]
 
 

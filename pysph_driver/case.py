@@ -48,6 +48,7 @@ PADDLE_TYPES = ("none", "piston", "flap", "prescribed")
 CONTROLS = ("none", "absorbing")
 ABSORBER_GAINS = ("long_wave", "dispersive")
 WAVE_TYPES = ("regular", "irregular")
+DEFAULT_GAUGE_DP = 5.0      # the absorption gauge 5 dp in front of the paddle, as Didier & Neves (2012)
 
 
 @dataclass
@@ -195,17 +196,19 @@ class Paddle:
     z_bottom: float | None = spec(None, unit="m", doc="lower end (default: the bed)")
     z_top: float | None = spec(None, unit="m", doc="upper end (default: the tank height)")
     control: str = spec("absorbing", doc="none (plain piston, Eq. 11-12) or absorbing (Eq. 13-17)", choices=CONTROLS)
-    gauge_offset: float = spec(5.0, doc="absorption gauge distance in front of the paddle, in dp", gt=0.0)
-    gauge_count: int = spec(1, doc="absorption gauges: a strip of this many, gauge_spacing apart from gauge_offset "
+    gauge_distance: float | None = spec(None, unit="m", doc="the absorption gauge's distance in front of the paddle "
+                                        "(default: 5 dp, the paper's: 0.0199 m at its dp of 3.97 mm)", gt=0.0)
+    gauge_count: int = spec(1, doc="absorption gauges: a strip of this many, gauge_spacing apart from gauge_distance "
                             "on, whose mean elevation (and mean target) the absorber uses; the delay is the strip's "
                             "mean distance over sqrt(g d)", ge=1, le=64)
-    gauge_spacing: float = spec(5.0, doc="distance between the absorption strip's gauges, in dp", gt=0.0)
+    gauge_spacing: float | None = spec(None, unit="m", doc="distance between the absorption strip's gauges "
+                                       "(default: 5 dp)", gt=0.0)
     drift_correction: bool = spec(False, doc="pull the mean paddle position back to rest (Schaffer & Klopman 2000)")
     drift_time_constant: float = spec(20.0, unit="s", doc="time constant of the drift correction", gt=0.0)
     absorber_highpass: float = spec(0.0, unit="s", doc="absorbing: time constant of a high-pass on eta_R "
                                     "that keeps slow mean-level changes out of the correction (0: off)", ge=0.0)
     absorber_delay: bool = spec(False, doc="absorbing: use eta_R delayed by the long-wave travel time from the gauge to the "
-                                "paddle, gauge_offset / sqrt(g d), so that the correction meets the reflected wave when it "
+                                "paddle, gauge_distance / sqrt(g d), so that the correction meets the reflected wave when it "
                                 "reaches the paddle (without it a gauge at distance D leaves a reflection of about k D / 2)")
     absorption_depth: float | None = spec(None, unit="m", doc="depth d in U_R = eta_R sqrt(g/d) (default: still_water_depth)")
     absorber_gain: str = spec("long_wave", doc="absorbing: long_wave (U_R = eta_R sqrt(g/d), Eq. 15) or dispersive "
@@ -222,9 +225,14 @@ class Paddle:
                          doc="several frequencies (SPHysics decks): [[amplitude, period, phase, start_time], ...]")
 
     def gauge_distances(self, dp: float) -> list[float]:
-        """Distances (m) of the absorption gauges in front of the paddle: gauge_offset, then
-        the strip's others gauge_spacing apart."""
-        return [(self.gauge_offset + self.gauge_spacing * j) * dp for j in range(self.gauge_count)]
+        """Distances (m) of the absorption gauges in front of the paddle: gauge_distance, then
+        the strip's others gauge_spacing apart (5 dp each by default)."""
+        first = self.gauge_distance if self.gauge_distance is not None else DEFAULT_GAUGE_DP * dp
+        return [first + self.strip_spacing(dp) * j for j in range(self.gauge_count)]
+
+    def strip_spacing(self, dp: float) -> float:
+        """Distance between the absorption strip's gauges (m)."""
+        return self.gauge_spacing if self.gauge_spacing is not None else DEFAULT_GAUGE_DP * dp
 
 
 @dataclass
@@ -338,6 +346,30 @@ def case_from_text(text: str, source: str = "<case>", overrides: list[str] | Non
     return case_from_dict(data, source)
 
 
+def stored_case(text: str, source: str) -> Case:
+    """A case as the flume stored it (run.h5, checkpoints, sweep directories): as
+    case_from_text, after bringing keys an older version wrote up to date (upgrade_stored)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        return case_from_text(text, source)          # reports the malformed TOML
+    return case_from_dict(upgrade_stored(data), source)
+
+
+def upgrade_stored(data: dict) -> dict:
+    """A stored case's keys of older versions in today's form: paddle.gauge_offset (dp) ->
+    paddle.gauge_distance (m); paddle.gauge_spacing was in dp when gauge_offset was."""
+    pa = data.get("paddle")
+    if isinstance(pa, dict) and "gauge_offset" in pa:
+        dp = float(data.get("particles", {}).get("dp", Particles.dp))
+        pa = dict(pa)
+        pa["gauge_distance"] = float(pa.pop("gauge_offset")) * dp
+        if "gauge_spacing" in pa:
+            pa["gauge_spacing"] = float(pa["gauge_spacing"]) * dp
+        data = {**data, "paddle": pa}
+    return data
+
+
 def parse_value(text: str) -> Any:
     """A --set value: TOML syntax when it parses (numbers, booleans, arrays, quoted
     strings), otherwise the bare text as a string."""
@@ -426,10 +458,17 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
     raise InputError(f"unsupported type {tp}", source, key=key)
 
 
+# keys that were replaced, with what a case file should say instead
+RENAMED = {"paddle.gauge_offset": "replaced by paddle.gauge_distance, in metres (gauge_offset was in dp; "
+                                  "5 dp is the default)"}
+
+
 def _build(cls: type, table: dict, prefix: str, source: str):
     hints = get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
     for key in table:
+        if f"{prefix}.{key}" in RENAMED:
+            raise InputError(RENAMED[f"{prefix}.{key}"], source, key=f"{prefix}.{key}")
         if key not in fields:
             raise InputError(f"unknown key (expected one of: {', '.join(fields)})",
                              source, key=f"{prefix}.{key}")
@@ -648,7 +687,7 @@ def validate_case(case: Case) -> None:
         far = pa.x + pa.gauge_distances(dp)[-1]          # the last absorption gauge
         if far >= x_right:
             raise InputError(f"the paddle's absorption gauges reach x = {far:g} m, past the tank's end ({x_right:g})",
-                             src, key="paddle.gauge_count" if pa.gauge_count > 1 else "paddle.gauge_offset")
+                             src, key="paddle.gauge_count" if pa.gauge_count > 1 else "paddle.gauge_distance")
         _check_absorber(pa, src)
         if pa.type == "piston" and not pa.strokes and case.wave.type == "regular":
             from . import waves

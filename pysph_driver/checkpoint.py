@@ -6,7 +6,8 @@ steps), the core's counters, the time, dt and step, the paddle controllers' stat
 probe buffers not yet flushed to run.h5, and the counters of the output writer.  A run
 restarted from it continues bitwise identically to an uninterrupted run (same thread
 count).  Files are written to ``NAME.tmp`` and renamed, so a crash while writing never
-leaves a broken checkpoint.
+leaves a broken checkpoint.  A checkpoint names the code that wrote it, and a restart with
+other code is refused: a run's results always come from one version of the code.
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .provenance import code_version
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +51,7 @@ def save(run, path: str | Path) -> Path:
         series_meta[name] = s["flushed"]
     state = {
         "format": FORMAT,
+        "code_version": code_version(),
         "case_toml": to_toml(run.case),
         "time": eng.time, "step": eng.step_number, "dt": run.dt,
         "next_snapshot": run.next_snapshot, "n_snapshots": run.n_snapshots,
@@ -101,7 +104,25 @@ def load(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
     missing += [n for n in ("grid_xs", "grid_zs", "grid_ks") if n not in arrays]
     if missing:
         raise InputError(f"checkpoint lacks the arrays {', '.join(missing)}", str(path))
+    check_code_version(state.get("code_version"), str(path))
     return state, arrays
+
+
+def check_code_version(saved: str | None, source: str) -> None:
+    """Refuse to continue a run with code other than the one that wrote its checkpoint, so
+    that no result mixes two versions of the code.  A tree with uncommitted changes to the
+    code (``+modified``) cannot be told from another such tree: the restart is allowed with a
+    warning."""
+    now = code_version()
+    if saved is None:
+        raise InputError(f"the checkpoint does not name the code that wrote it; this is {now}: "
+                         "start the run again", source)
+    if saved != now:
+        raise InputError(f"the checkpoint was written by code {saved}, this is {now}: continue it "
+                         f"with a checkout of {saved.split('+')[0]}, or start the run again", source)
+    if now.endswith("+modified"):
+        log.warning("restarting with uncommitted code changes (%s): the checkpoint cannot tell "
+                    "whether they are the ones it was written with", now)
 
 
 def restore(run, state: dict, arrays: dict[str, np.ndarray]) -> None:

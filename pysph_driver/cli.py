@@ -109,6 +109,9 @@ def _build_parser() -> argparse.ArgumentParser:
     a.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"), help="analysis window (s)")
     a.add_argument("--figures", help="directory for the figures")
     a.add_argument("--against", help="a second run to overlay (e.g. without absorption)")
+    a.add_argument("--json", metavar="FILE", help="also write the headline numbers as JSON (kr_mansard_funke, "
+                   "paddle_reflection, force_mean_peak in N/m, force_max in N/m, height_variation_x2 in m, "
+                   "incident_height in m, paddle_mean_position in m, ...); a list of two with --against")
 
     o = sub.add_parser("overtopping", help="overtopping events, volumes against bookkeeping, mean discharge beside EurOtop")
     o.add_argument("run", help="run.h5 (or its directory)")
@@ -306,7 +309,11 @@ def _cmd_analyse(args) -> int:
     from .report import analyse_run
     run = _existing_run(args.run)
     against = _existing_run(args.against) if args.against else None
-    text = analyse_run(run, window=args.window, figures=args.figures, against=against)
+    if args.json:
+        jp = Path(args.json)
+        if jp.is_dir() or not jp.parent.is_dir():
+            raise InputError("cannot write the JSON file here (no such directory, or a directory)", str(jp))
+    text = analyse_run(run, window=args.window, figures=args.figures, against=against, json_path=args.json)
     print(text)
     return EXIT_OK
 

@@ -7,7 +7,9 @@ HDF5 layout::
     /snapshots/NNNNN/       x z u w rho p kind (original particle order), attr time
     /gauges/time (nt)  /gauges/x (ng)  /gauges/eta (ng, nt)
     /paddle/time x u u_target eta_target eta_measured eta_reflected   (nt each)
-    /force/time (nt)  /force/fx (nf, nt)  /force/fz (nf, nt)   attr names
+    /force/time (nt)  /force/fx, fz, fx_mean, fx_max (nf, nt)   N/m, attr names
+                            (fx, fz at the sample time; fx_mean, fx_max over the steps
+                            since the previous sample)
     /pressure/time (nt)  /pressure/points (np, 2)  /pressure/p (np, nt)
     /overtopping/time (nt)  /overtopping/x, z_crest (no)
     /overtopping/discharge, volume, volume_beyond (no, nt)   m^2/s, m^2, m^2
@@ -28,7 +30,7 @@ import numpy as np
 
 from .case import Case, to_dict, to_toml
 from .errors import InputError
-from .probes import MONITOR_FIELDS, MONITOR_UNITS, PADDLE_FIELDS, Probes, Series
+from .probes import FORCE_FIELDS, MONITOR_FIELDS, MONITOR_UNITS, PADDLE_FIELDS, Probes, Series
 from .provenance import code_version, cpu_model
 
 log = logging.getLogger(__name__)
@@ -164,7 +166,7 @@ class RunWriter:
                 del h["snapshots"][key]
         self.n_snap = n_snap
         sizes = {"gauges": ("time", "eta"), "paddle": ("time",) + PADDLE_FIELDS,
-                 "force": ("time", "fx", "fz"), "pressure": ("time", "p"),
+                 "force": ("time",) + FORCE_FIELDS, "pressure": ("time", "p"),
                  "overtopping": ("time", "discharge", "volume", "volume_beyond"),
                  "monitors": ("time",) + MONITOR_FIELDS}
         for group, names in sizes.items():
@@ -172,6 +174,8 @@ class RunWriter:
                 continue
             n = flushed.get("forces" if group == "force" else "paddle" if group == "paddle" else group, 0)
             for name in names:
+                if name not in h[group]:
+                    continue
                 ds = h[group][name]
                 if ds.ndim == 1:
                     ds.resize((n,))
@@ -202,9 +206,10 @@ class RunWriter:
             for k in ("time",) + PADDLE_FIELDS:
                 g.create_dataset(k, shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
             g.attrs["x_rest"] = self.case.paddle.x
-            g.attrs["gauge_offset"] = self.case.paddle.gauge_offset * self.case.particles.dp
+            # the absorption gauges' distances in front of the paddle (m)
+            g.attrs["gauge_offset"] = self.case.paddle.gauge_distances(self.case.particles.dp)[0]
             g.attrs["gauge_count"] = self.case.paddle.gauge_count
-            g.attrs["gauge_spacing"] = self.case.paddle.gauge_spacing * self.case.particles.dp
+            g.attrs["gauge_spacing"] = self.case.paddle.strip_spacing(self.case.particles.dp)
             g.attrs["zero"] = p.paddle_zero
             g.attrs["control"] = self.case.paddle.control
         nf = len(p.force_names)
@@ -212,8 +217,11 @@ class RunWriter:
             g = h.create_group("force")
             g.attrs["names"] = json.dumps(p.force_names)
             g.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
-            g.create_dataset("fx", shape=(nf, 0), maxshape=(nf, None), dtype="f8", chunks=(nf, 1024))
-            g.create_dataset("fz", shape=(nf, 0), maxshape=(nf, None), dtype="f8", chunks=(nf, 1024))
+            for k in FORCE_FIELDS:
+                g.create_dataset(k, shape=(nf, 0), maxshape=(nf, None), dtype="f8", chunks=(nf, 1024))
+                g[k].attrs["units"] = "N/m"
+            g["fx_mean"].attrs["method"] = "time mean of fx over the steps since the previous sample"
+            g["fx_max"].attrs["method"] = "largest fx of the steps since the previous sample"
         npp = len(p.pressure_points)
         if npp:
             g = h.create_group("pressure")
@@ -271,8 +279,9 @@ class RunWriter:
         t, v = p.forces.pending()
         if "force" in h and t.size:
             self._append(h["force/time"], t)
-            self._append(h["force/fx"], v[:, 0::2].T, axis=1)
-            self._append(h["force/fz"], v[:, 1::2].T, axis=1)
+            for k, name in enumerate(FORCE_FIELDS):
+                if name in h["force"]:          # a run.h5 older than the step statistics
+                    self._append(h[f"force/{name}"], v[:, k::len(FORCE_FIELDS)].T, axis=1)
         p.forces.mark_flushed()
         t, v = p.pressure.pending()
         if "pressure" in h and t.size:
@@ -370,8 +379,8 @@ class RunFile:
         return json.loads(self.h5.attrs["case"])
 
     def case(self) -> Case:
-        from .case import case_from_text
-        return case_from_text(str(self.h5.attrs["case_toml"]), str(self.path))
+        from .case import stored_case
+        return stored_case(str(self.h5.attrs["case_toml"]), str(self.path))
 
     def series(self, group: str) -> dict[str, np.ndarray]:
         if group not in self.h5:
@@ -436,14 +445,15 @@ def export_csv(run_path: str | Path, out_dir: str | Path) -> list[Path]:
         frc = rf.series("force")
         if frc:
             names = rf.force_names()
+            fields = [k for k in FORCE_FIELDS if k in frc]
             p = out_dir / "force.csv"
             with open(p, "w", newline="") as fh:
                 w = csv.writer(fh)
-                w.writerow(["time_s"] + sum(([f"fx_{n}_N_per_m", f"fz_{n}_N_per_m"] for n in names), []))
+                w.writerow(["time_s"] + [f"{k}_{n}_N_per_m" for n in names for k in fields])
                 for k in range(frc["time"].size):
                     row = [f"{frc['time'][k]:.6f}"]
                     for j in range(len(names)):
-                        row += [f"{frc['fx'][j, k]:.6e}", f"{frc['fz'][j, k]:.6e}"]
+                        row += [f"{frc[f][j, k]:.6e}" for f in fields]
                     w.writerow(row)
             written.append(p)
         prs = rf.series("pressure")

@@ -56,6 +56,11 @@ class Series:
 
 PADDLE_FIELDS = ("x", "u", "u_target", "eta_target", "eta_measured", "eta_reflected")
 MONITOR_FIELDS = ("inside_solids", "fluid_volume")
+# per force group and sample: the force at the sample time, and over the steps since the
+# previous sample its time mean and its largest value, so that a record's peaks and means
+# do not depend on the probe interval (Didier & Neves's wall force has impact peaks of a
+# few hundredths of a second)
+FORCE_FIELDS = ("fx", "fz", "fx_mean", "fx_max")
 MONITOR_UNITS = {"inside_solids": "particles", "fluid_volume": "m^2"}
 
 
@@ -89,7 +94,8 @@ class Probes:
                 self.paddle_zero = lev if math.isfinite(lev) else self.still_level
         self.gauges = Series("gauges", self.gauge_x.size)
         self.paddle_series = Series("paddle", len(PADDLE_FIELDS))
-        self.forces = Series("forces", 2 * len(self.force_names))
+        self.forces = Series("forces", len(FORCE_FIELDS) * len(self.force_names))
+        self._force_stats()
         self.pressure = Series("pressure", len(self.pressure_points))
         ov = np.array(pr.overtopping, float).reshape(-1, 2)
         self.overtopping_x, self.overtopping_crest = ov[:, 0].copy(), ov[:, 1].copy()
@@ -170,8 +176,24 @@ class Probes:
         xs = strip()
         return float(xs) if isinstance(xs, float) else np.asarray(xs, dtype=float)
 
+    def _force_stats(self) -> None:
+        """Start the force statistics of a new probe interval."""
+        nf = len(self.force_names)
+        self.force_impulse = np.zeros(nf)          # int F_x dt since the last sample (N s/m)
+        self.force_span = 0.0
+        self.force_max = np.full(nf, -np.inf)
+
+    def _group_fx(self) -> np.ndarray:
+        fx, _ = self.engine.group_forces()
+        return np.array([fx[gi - 1] for gi in self.force_index])
+
     def after_step(self, dt: float) -> None:
-        """Integrate the overtopping discharge over the step just taken."""
+        """Integrate the overtopping discharge and the forces over the step just taken."""
+        if self.force_names:
+            fx = self._group_fx()
+            self.force_impulse = self.force_impulse + fx * dt
+            self.force_span += dt
+            self.force_max = np.maximum(self.force_max, fx)
         if self.overtopping_x.size:
             q = self.engine.overtopping_flux(self.overtopping_x, self.overtopping_crest)
             self.overtopping_volume = self.overtopping_volume + 0.5 * (q + self.overtopping_q) * dt
@@ -190,9 +212,13 @@ class Probes:
         if self.force_names:
             fx, fz = e.group_forces()
             vals = []
-            for gi in self.force_index:
-                vals += [fx[gi - 1], fz[gi - 1]]
+            for n, gi in enumerate(self.force_index):
+                now = fx[gi - 1]
+                mean = self.force_impulse[n] / self.force_span if self.force_span > 0.0 else now
+                peak = self.force_max[n] if self.force_span > 0.0 else now
+                vals += [now, fz[gi - 1], mean, peak]
             self.forces.append(force_time if force_time is not None else t, vals)
+            self._force_stats()
         if len(self.pressure_points):
             self.pressure.append(t, e.point_pressure(self.pressure_points))
         if self.overtopping_x.size:
@@ -210,6 +236,8 @@ class Probes:
     def state(self) -> dict:
         return {"next_time": self.next_time, "n_samples": self.n_samples, "inside_solids_max": self.inside_solids_max,
                 "zero": self.zero_state(), "series": {s.name: s.state() for s in self.all_series()},
+                "force_stats": {"impulse": self.force_impulse.tolist(), "time": self.force_span,
+                                "max": self.force_max.tolist()},
                 "overtopping": {"q": self.overtopping_q.tolist(), "volume": self.overtopping_volume.tolist(),
                                 "beyond_0": self.volume_beyond_0.tolist()}}
 
@@ -224,6 +252,11 @@ class Probes:
         for s in self.all_series():
             if s.name in state["series"]:
                 s.restore(state["series"][s.name])
+        fs = state.get("force_stats")
+        if fs is not None and self.force_names:
+            self.force_impulse = np.asarray(fs["impulse"], float)
+            self.force_span = float(fs["time"])
+            self.force_max = np.asarray(fs["max"], float)
         ov = state.get("overtopping")
         if ov is not None and self.overtopping_x.size:
             self.overtopping_q = np.asarray(ov["q"], float)

@@ -112,6 +112,9 @@ class RunData:
     paddle: dict
     force: tuple | None
     snapshot_times: np.ndarray
+    # the force's largest value over the steps of each probe interval (nf, nt), on force's
+    # time grid; None for a run.h5 recorded before the step statistics
+    force_step_max: np.ndarray | None = None
     window: tuple[float, float] | None = None     # set by analyse()
     notes: list[str] = field(default_factory=list)
 
@@ -160,7 +163,7 @@ class RunData:
 
 def load_run(path, label: str | None = None) -> RunData:
     """Read a run.h5 (or its directory) into memory (snapshots are read on demand)."""
-    from .case import case_from_dict, case_from_text
+    from .case import case_from_dict, stored_case, upgrade_stored
     from .errors import InputError
     from .output import RunFile
     path = Path(path)
@@ -169,11 +172,11 @@ def load_run(path, label: str | None = None) -> RunData:
     with RunFile(path) as rf:
         attrs = {k: rf.h5.attrs[k] for k in rf.h5.attrs}
         try:
-            case = case_from_text(str(attrs["case_toml"]), str(path))
+            case = stored_case(str(attrs["case_toml"]), str(path))
         except (KeyError, InputError) as exc:
             if "case" not in attrs:
                 raise InputError(f"the run file holds no case ({exc})", str(path)) from None
-            case = case_from_dict(json.loads(attrs["case"]), str(path))
+            case = case_from_dict(upgrade_stored(json.loads(attrs["case"])), str(path))
         info = rf.run_info()
         dt = float(case.time.probe_interval)
         g = rf.series("gauges")
@@ -197,11 +200,13 @@ def load_run(path, label: str | None = None) -> RunData:
             paddle = {"time": tp, **{k: vals[i] for i, k in enumerate(names)}}
             if "control" in rf.h5["paddle"].attrs:
                 control = str(rf.h5["paddle"].attrs["control"])
-        force = None
+        force = step_max = None
         fr = rf.series("force")
         if fr and fr.get("time", np.zeros(0)).size:
             tf, fx = _resample(fr["time"], fr["fx"], dt)
             force = (tf, rf.force_names(), fx)
+            if "fx_max" in fr:
+                step_max = _resample(fr["time"], fr["fx_max"], dt)[1]
         try:
             snap_t = rf.snapshot_times()
         except KeyError:
@@ -213,7 +218,7 @@ def load_run(path, label: str | None = None) -> RunData:
         label = (path.parent.name or path.stem) if path.name == "run.h5" else path.stem
     return RunData(path=path, label=label, case=case, attrs=attrs, info=info, control=control,
                    dt=dt, period=period, height=height, gauges=(tg, gx, eta), paddle=paddle,
-                   force=force, snapshot_times=snap_t)
+                   force=force, snapshot_times=snap_t, force_step_max=step_max)
 
 
 # ---------------------------------------------------------------------------------------
@@ -235,6 +240,10 @@ class ForceStats:
     mean_second: float
     t_second: np.ndarray
     second: np.ndarray
+    # the same waves' peaks over every step (the record's step maxima), NaN without them
+    step_peaks: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    mean_step_peak: float = float("nan")
+    step_max: float = float("nan")
 
 
 @dataclass
@@ -546,7 +555,15 @@ def _forces(ra: RunAnalysis) -> None:
                 sec_ok[k] = True
         if n == 0:
             ra.note(S, f"{name}: no complete wave period (T = {T:g} s) in the window; only the maximum")
-        ra.forces[name] = ForceStats(
+        steps = {}
+        if rd.force_step_max is not None:
+            _, ym = _window_samples(tf, rd.force_step_max[j], ra.window)
+            ym, _nb = _fill(ym) if ym.size else (None, 0)
+            if ym is not None and ym.size == y.size:
+                sp = an.per_wave_peaks(ym, rd.dt, T, t0=t0w, window=win).max
+                steps = {"step_peaks": sp, "step_max": float(ym.max()),
+                         "mean_step_peak": float(sp.mean()) if sp.size else float("nan")}
+        ra.forces[name] = ForceStats(**steps,
             name=name, n_waves=n, t_max=pk.t_max, peaks=pk.max,
             mean_peak=float(pk.max.mean()) if n else float("nan"),
             max_peak=float(pk.max.max()) if n else float("nan"),
@@ -730,6 +747,10 @@ def _rows(ra: RunAnalysis, paper: bool) -> list[Row]:
         add(S, f"{pre} n waves", fs.n_waves if fs is not None else None)
         add(S, f"{pre} mean per-wave max fx [N/m]", fs.mean_peak if has else None, ".1f", "force_peak")
         add(S, f"{pre} max per-wave max fx [N/m]", fs.max_peak if has else None, ".1f")
+        if fs is not None and np.isfinite(fs.step_max):
+            add(S, f"{pre} the same over every step [N/m]", fs.mean_step_peak if has else None, ".1f",
+                "force_peak")
+            add(S, f"{pre} largest fx of any step [N/m]", fs.step_max, ".1f")
         add(S, f"{pre} overall max fx [N/m] (t)", f"{fs.overall_max:.1f} ({fs.t_overall_max:.2f} s)"
             if fs is not None else None)
         add(S, f"{pre} mean fx [N/m]", fs.mean_fx if fs is not None else None, ".1f")
@@ -869,12 +890,51 @@ def make_figures(analyses: list[RunAnalysis], out_dir) -> list[tuple[str, str]]:
     return done
 
 
-def analyse_run(run_path, window=None, figures=None, against=None) -> str:
+def results_dict(ra: RunAnalysis) -> dict:
+    """The headline numbers of one analysed run, for scripts and sweeps (``pysph-driver analyse
+    --json``): SI units, None where n/a.  The force is the first recorded structure's, its
+    per-wave peaks over every step when the record has the step maxima (else over the
+    samples); the height variation is max - min of the zero-crossing heights at x = 2 m."""
+    def num(v):
+        return float(v) if v is not None and np.isfinite(v) else None
+    rd = ra.run
+    fs = next(iter(ra.forces.values()), None)
+    steps = fs is not None and np.isfinite(fs.step_max)
+    g2 = next((st for x, st in ra.gauges.items() if abs(x - 2.0) < 1e-6), None)
+    ok2 = g2 is not None and g2.n_waves > 0
+    return {
+        "run": str(rd.path), "label": rd.label, "control": rd.control,
+        "status": str(rd.info.get("status", "unknown")), "code_version": str(rd.attrs.get("code_version", "")),
+        "dp": num(rd.attrs.get("dp")), "window": list(ra.window) if ra.window else None,
+        "kr_mansard_funke": num(ra.mf.Kr) if ra.mf else None,
+        "incident_height": num(ra.mf.H_incident) if ra.mf else None,
+        "reflected_height": num(ra.mf.H_reflected) if ra.mf else None,
+        "paddle_reflection": num(ra.paddle_reflection.ratio) if ra.paddle_reflection else None,
+        "force_structure": fs.name if fs is not None else None,
+        "force_peaks_over": ("every step" if steps else "the samples") if fs is not None else None,
+        "force_mean_peak": num(fs.mean_step_peak if steps else fs.mean_peak) if fs is not None and fs.n_waves else None,
+        "force_max": num(fs.step_max if steps else fs.overall_max) if fs is not None else None,
+        "force_mean_peak_sampled": num(fs.mean_peak) if fs is not None and fs.n_waves else None,
+        "force_mean": num(fs.mean_fx) if fs is not None else None,
+        "force_waves": int(fs.n_waves) if fs is not None else 0,
+        "height_variation_x2": num(g2.height_variation) if ok2 else None,
+        "mean_height_x2": num(g2.H_mean) if ok2 else None,
+        "paddle_mean_position": num(ra.paddle.get("mean_x")),
+        "paddle_drift_last_minus_first_period": num(ra.paddle.get("drift_change")),
+        "paddle_mean_eta": num(ra.paddle.get("mean_eta")),
+        "notes": {k: list(v) for k, v in ra.notes.items()},
+    }
+
+
+def analyse_run(run_path, window=None, figures=None, against=None, json_path=None) -> str:
     """Analyse a run (and optionally a second one, ``against``) and return the text table;
     with ``figures`` (a directory) also draw the paper's figures there."""
     analyses = [analyse(run_path, window)]
     if against is not None:
         analyses.append(analyse(against, window))
+    if json_path is not None:
+        res = [results_dict(a) for a in analyses]
+        Path(json_path).write_text(json.dumps(res[0] if len(res) == 1 else res, indent=2) + "\n")
     if figures is not None:
         figs = make_figures(analyses, figures)
     else:

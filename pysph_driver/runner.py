@@ -65,7 +65,7 @@ def make_controllers(case: Case, particles, motion=None) -> dict:
     if pa.type != "none":
         offsets = np.asarray(pa.gauge_distances(dp))              # the absorption gauges
         offset = float(offsets[0])
-        strip = {"gauge_count": pa.gauge_count, "gauge_spacing": pa.gauge_spacing * dp}
+        strip = {"gauge_count": pa.gauge_count, "gauge_spacing": pa.strip_spacing(dp)}
         depth = case.water.still_water_depth - bed_height(case.flume.bed, pa.x)
         if pa.type == "prescribed":
             t, x, u = motion
@@ -169,9 +169,9 @@ class Run:
         appended to out_dir (default: the checkpoint's directory), cut back to the
         checkpoint first."""
         from . import checkpoint
-        from .case import case_from_text, to_dict
+        from .case import stored_case, to_dict
         state, arrays = checkpoint.load(path)
-        saved = case_from_text(state["case_toml"], str(path))
+        saved = stored_case(state["case_toml"], str(path))
         if case is not None:
             a, b = to_dict(case), to_dict(saved)
             a["time"].pop("t_end"); b["time"].pop("t_end")

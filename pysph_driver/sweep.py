@@ -205,12 +205,12 @@ def _same_case(run_dir: Path, case) -> bool:
     """Whether the completed run in run_dir was made from this case (compared after
     resolving both with the current case code, so new keys with defaults do not count)."""
     import h5py
-    from .case import case_from_text, to_dict
+    from .case import stored_case, to_dict
     try:
         with h5py.File(Path(run_dir) / "run.h5", "r") as fh:
             stored = fh.attrs["case_toml"]
         stored = stored.decode() if isinstance(stored, bytes) else str(stored)
-        old = case_from_text(stored, str(run_dir / "run.h5"))
+        old = stored_case(stored, str(run_dir / "run.h5"))
     except (OSError, KeyError, InputError):
         return False
     canon = lambda c: json.loads(json.dumps(to_dict(c)))  # noqa: E731

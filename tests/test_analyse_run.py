@@ -83,7 +83,7 @@ def test_paddle_response_of_the_plain_piston(runs):
     assert float(coherence) > 0.95
     with RunFile(runs["none"]) as rf:
         p, case = rf.series("paddle"), rf.case()
-    d, D, T = case.water.still_water_depth, case.paddle.gauge_offset * case.particles.dp, case.wave.period
+    d, D, T = case.water.still_water_depth, case.paddle.gauge_distances(case.particles.dp)[0], case.wave.period
     t1 = min((2 * 3.62 - D) / math.sqrt(9.81 * d), float(p["time"][-1]))
     tu = np.arange(t1 - T, t1, 0.01)
     om = 2 * math.pi / T
@@ -100,3 +100,35 @@ def test_paddle_response_of_the_plain_piston(runs):
     case = case_from_text(text, "r.toml")
     assert case.paddle.absorber_response[0][0] == pytest.approx(float(f))
     assert pad.fit_dispersive_absorber(d, D, (0.5 / T, 1.5 / T), paddle_response=case.paddle.absorber_response).kr_max < 0.2
+
+
+def test_analyse_json_gives_the_tables_numbers(runs, tmp_path):
+    """`analyse --json`: the headline numbers a script needs, equal to the analysis the
+    table prints, the wall force's per-wave peaks taken over every step (at least the
+    sampled ones, and from the record's step maxima)."""
+    import json
+    import h5py
+    import numpy as np
+    out = tmp_path / "a.json"
+    res = run_cli("analyse", str(runs["absorbing"]), "--window", "1.3", "4.0", "--json", str(out))
+    assert res.returncode == 0, res.stderr
+    got = json.loads(out.read_text())
+    a = report.analyse(runs["absorbing"] / "run.h5", window=(1.3, 4.0))
+    for key in ("kr_mansard_funke", "paddle_reflection", "force_mean_peak", "force_max", "height_variation_x2",
+                "incident_height", "paddle_mean_position"):
+        assert key in got, key
+    assert got["force_peaks_over"] == "every step"
+    f = a.forces["breakwater"]
+    assert got["force_mean_peak"] == pytest.approx(f.mean_step_peak)
+    assert got["force_mean_peak"] >= got["force_mean_peak_sampled"] - 1e-9
+    with h5py.File(runs["absorbing"] / "run.h5") as fh:
+        t, fmax = fh["force/time"][()], fh["force/fx_max"][0]
+    inside = (t > 1.3 - 0.005) & (t < 4.0 + 0.005)         # the samples of the window
+    assert got["force_max"] == pytest.approx(float(np.max(fmax[inside])), rel=0.02)
+    assert got["height_variation_x2"] == pytest.approx(a.gauges[2.0].height_variation)
+    assert got["paddle_mean_position"] == pytest.approx(a.paddle["mean_x"])
+    assert (got["kr_mansard_funke"] is None) == (a.mf is None)
+    # a file that cannot be written: one line naming it, status 2, nothing written
+    bad = tmp_path / "no" / "such" / "a.json"
+    res = run_cli("analyse", str(runs["absorbing"]), "--json", str(bad))
+    assert res.returncode == 2 and str(bad) in res.stderr and not bad.exists()

@@ -103,10 +103,12 @@ def test_dispersive_absorber_options_refused(tmp_path, paddle, key, text):
 @pytest.mark.parametrize("paddle, key, text", [
     ("gauge_count = 0", "paddle.gauge_count", ">= 1"),
     ("gauge_count = 2.5", "paddle.gauge_count", "integer"),
-    ("gauge_count = 40\ngauge_spacing = 200.0", "paddle.gauge_count", "past the tank's end"),
-    ("gauge_offset = 100000.0", "paddle.gauge_offset", "past the tank's end")])
+    ("gauge_count = 40\ngauge_spacing = 2.0", "paddle.gauge_count", "past the tank's end"),
+    ("gauge_distance = 1000.0", "paddle.gauge_distance", "past the tank's end"),
+    ("gauge_distance = -0.02", "paddle.gauge_distance", "> 0"),
+    ("gauge_offset = 5.0", "paddle.gauge_offset", "replaced by paddle.gauge_distance, in metres")])
 def test_absorption_gauge_strip_refused(tmp_path, paddle, key, text):
-    src = re.sub(r"(?m)^gauge_offset = .*$", "", (CASES / "breakwater.toml").read_text())
+    src = re.sub(r"(?m)^gauge_(offset|distance) = .*$", "", (CASES / "breakwater.toml").read_text())
     p = _write(tmp_path, "strip.toml", src.replace('type = "piston"', f'type = "piston"\n{paddle}'))
     _check_refused(tmp_path, p, key, text)
 
@@ -194,3 +196,13 @@ def test_refuses_to_overwrite_an_existing_output(tmp_path):
     res = run_cli("run", str(p), "--out", str(out))
     assert res.returncode == 2 and "--overwrite" in res.stderr
     assert (out / "keep.txt").exists()
+
+
+def test_a_stored_case_of_an_older_version_still_loads():
+    """run.h5 files and sweeps written when the absorption gauge was given in dp
+    (paddle.gauge_offset) still open: the stored case is brought up to date, in metres."""
+    from pysph_driver.case import stored_case
+    src = re.sub(r"(?m)^\[paddle\]$", "[paddle]\ngauge_offset = 2.0\ngauge_count = 2\ngauge_spacing = 3.0",
+                 (CASES / "breakwater.toml").read_text()).replace("dp = 0.01", "dp = 0.02")
+    case = stored_case(src, "old/run.h5")
+    assert case.paddle.gauge_distances(case.particles.dp) == pytest.approx([0.04, 0.10])

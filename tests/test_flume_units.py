@@ -461,3 +461,27 @@ def test_breaking_wave_is_refused(tmp_path):
     p.write_text(_flume_text(**{"height = 0.10": "height = 0.25"}))
     res = run_cli("run", str(p), "--out", str(tmp_path / "out"))
     assert res.returncode == 2 and "wave.height" in res.stderr and "breaking" in res.stderr
+
+
+def test_absorbing_paddle_without_reflection_follows_eq_11():
+    """With nothing reflected (the gauge reads the target), the absorbing piston integrates
+    its target velocity (Eq. 17): it must land on the paper's Eq. 11 position, start-up ramp
+    and all, with no offset.  The velocity ramp * omega A cos(omega t) without the ramp's
+    rate integrates to a paddle about 15 mm off Eq. 11 once the ramp is over."""
+    w = waves.RegularWave(height=0.1, period=1.3, depth=0.266, ramp_duration=2.6)
+    c = pad.AbsorbingPiston(x_rest=0.0, gauge_offset=0.05, wave=w, depth=0.266)
+    dt, t, worst = 2e-4, 0.0, 0.0
+    x_no_rate = u_prev = 0.0
+    om, amp = 2 * math.pi / 1.3, 0.5 * w.stroke
+    while t < 8.0:
+        c.kinematics(t, dt)
+        c.commit()
+        t += dt
+        c.observe(t, c._target_at_gauges(t))          # the gauge reads the target: eta_R = 0
+        worst = max(worst, abs(c.x - float(w.paddle_position(t))))
+        u = float(waves.ramp(t, 2.6)) * om * amp * math.cos(om * t)
+        x_no_rate += 0.5 * (u + u_prev) * dt
+        u_prev = u
+    assert worst < 1e-5                                  # within 0.01 mm of Eq. 11 throughout
+    off = x_no_rate - float(w.paddle_position(t))
+    assert 0.01 < abs(off) < 0.03                        # what leaving out the ramp's rate did

@@ -179,3 +179,41 @@ def test_unstable_run_stops_with_message_and_keeps_output(tmp_path):
         assert len(fh["snapshots"]) >= 1         # the initial state is intact
         x0 = fh["snapshots"][sorted(fh["snapshots"])[0]]["x"][()]
         assert np.isfinite(x0).all()
+
+
+def _rewrite_state(ck: Path, **changes) -> None:
+    """Rewrite a checkpoint's state record with some entries changed (None: removed)."""
+    import json
+    with np.load(ck) as data:
+        arrays = {k: data[k] for k in data.files}
+    state = json.loads(arrays.pop("state").tobytes().decode())
+    for k, v in changes.items():
+        state.pop(k, None) if v is None else state.__setitem__(k, v)
+    with open(ck, "wb") as fh:
+        np.savez(fh, state=np.frombuffer(json.dumps(state).encode(), dtype=np.uint8), **arrays)
+
+
+@pytest.mark.parametrize("version, says", [("0123456789ab", "written by code 0123456789ab"),
+                                           (None, "does not name the code")])
+def test_restart_refuses_a_checkpoint_of_other_code(tmp_path, version, says):
+    """A run continued with other code would mix two versions in one result: refused with one
+    line naming the checkpoint, exit status 2, the run directory left as it was."""
+    from pysph_driver.case import load_case
+    from pysph_driver.provenance import code_version
+    from pysph_driver.runner import Run
+    case = load_case(CASES / "breakwater.toml", ["particles.dp=0.04", "time.t_end=0.2"])
+    run = Run(case, out_dir=tmp_path / "run", threads=1)
+    run.progress = lambda r: setattr(r, "stop_requested", r.step_number >= 5)
+    assert run.run().status == "interrupted"
+    run.writer.h5.close()
+    del run
+    ck = tmp_path / "run" / "checkpoint.npz"
+    _rewrite_state(ck, code_version=version)
+    before = {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()}
+    res = run_cli("run", str(CASES / "breakwater.toml"), "--restart", str(ck), "--quiet", "--threads", "1",
+                  "--dp", "0.04", "--tmax", "0.2", env={"OMP_NUM_THREADS": "1"})
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(ck) in lines[0] and says in lines[0], res.stderr
+    assert code_version() in lines[0]
+    assert {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()} == before

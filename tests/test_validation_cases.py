@@ -79,11 +79,12 @@ def test_still_water_and_gauge_offset_cases(validate):
                                                         short=True, hs=validate.STILL_HS), control)
         validate_case(still)
         assert still.wave.hs == pytest.approx(1e-4) and still.paddle.control == control
-        assert still.paddle.gauge_offset == pytest.approx(5.0)         # the case's default gauge
+        assert still.paddle.gauge_distance is None                     # the case's default gauge, 5 dp
+        assert still.paddle.gauge_distances(0.01) == pytest.approx([0.05])
     far = case_from_text(validate._irregular_case(0.01, "absorbing", absorber="delay", array=True, kernel="cubic",
                                                   short=True, hs=0.03, gauge_offset=10), "far")
     validate_case(far)
-    assert far.paddle.gauge_offset == pytest.approx(10.0) and far.paddle.absorber_delay
+    assert far.paddle.gauge_distance == pytest.approx(0.1) and far.paddle.absorber_delay
     names = {validate._still_name(0.01, "absorbing", "delay", "cubic"), validate._still_name(0.01, "none", "delay", "cubic"),
              validate._still_name(0.01, "absorbing", "delay", "cubic", 10),
              validate._irr_short_name(0.01, "delay", "cubic", 0.03, True, 10),
@@ -136,7 +137,7 @@ def test_gauge_strip_case_and_names(validate):
                                                     short=True, hs=0.03, gauge_count=4), "strip")
     validate_case(strip)
     pa = strip.paddle
-    assert (pa.gauge_count, pa.gauge_offset, pa.gauge_spacing) == (4, pytest.approx(5.0), pytest.approx(5.0))
+    assert pa.gauge_count == 4 and pa.gauge_distances(0.01) == pytest.approx([0.05, 0.10, 0.15, 0.20])
     assert validate._irr_short_name(0.01, "delay", "cubic", 0.03, True, 5.0, 4) \
         == "irregular_wall_cubic_hs0.03_gauges4_5to20dp_absorbing_delay_calibrated_repeats_array_dp0.01"
     assert validate._irr_short_key({"dp": 0.01, "absorber": "delay", "kernel": "cubic", "hs": 0.03, "calibrated": True,

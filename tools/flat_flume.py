@@ -35,9 +35,9 @@ KEEP = 0.03                          # |H(x)/H(0.5) - 1| allowed at 1-4 m
 GENERATION = 0.05                    # |H(0.5)/H_Biesel - 1| allowed
 
 
-def fundamental(t: np.ndarray, y: np.ndarray, period: float, t0: float, t1: float) -> float | None:
-    """Amplitude of the component of period `period` in y(t), fitted with the second harmonic
-    and a mean over the whole periods that fit in [t0, t1]; None when fewer than two do."""
+def harmonics(t: np.ndarray, y: np.ndarray, period: float, t0: float, t1: float) -> tuple[float, float] | None:
+    """Amplitudes of the components of period `period` and `period`/2 in y(t), fitted with a
+    mean over the whole periods that fit in [t0, t1]; None when fewer than two do."""
     n = int(np.floor((t1 - t0) / period + 1e-9))
     if n < 2:
         return None
@@ -48,7 +48,13 @@ def fundamental(t: np.ndarray, y: np.ndarray, period: float, t0: float, t1: floa
     tt = t[m]
     a = np.c_[np.sin(w * tt), np.cos(w * tt), np.sin(2 * w * tt), np.cos(2 * w * tt), np.ones(tt.size)]
     c, *_ = np.linalg.lstsq(a, y[m], rcond=None)
-    return float(np.hypot(c[0], c[1]))
+    return float(np.hypot(c[0], c[1])), float(np.hypot(c[2], c[3]))
+
+
+def fundamental(t: np.ndarray, y: np.ndarray, period: float, t0: float, t1: float) -> float | None:
+    """Amplitude of the component of period `period` in y(t) (see harmonics)."""
+    h = harmonics(t, y, period, t0, t1)
+    return None if h is None else h[0]
 
 
 def windows(x: np.ndarray, period: float, depth: float, ramp: float, length: float,
@@ -83,8 +89,11 @@ def analyse(run_dir: Path) -> dict:
     length = max(p[0] for p in flume["bed"])
     t_end = float(t[-1])
     t0, t1 = windows(xg, period, depth, ramp, length, t_end)
-    heights = [None if a is None else 2.0 * a
-               for a in (fundamental(t, eta[i], period, t0[i], t1[i]) for i in range(xg.size))]
+    fits = [harmonics(t, eta[i], period, t0[i], t1[i]) for i in range(xg.size)]
+    heights = [None if a is None else 2.0 * a[0] for a in fits]
+    # the second harmonic's height: a first-order piston also makes a free second harmonic,
+    # which beats with the bound one along the flume and trades energy with the fundamental
+    second = [None if a is None else 2.0 * a[1] for a in fits]
     i0 = int(np.argmin(np.abs(xg - FIRST)))
     # the stroke the paddle made over the first gauge's periods, shifted back by the travel time
     lag = xg[i0] / float(waves.group_velocity(period, depth))
@@ -103,7 +112,7 @@ def analyse(run_dir: Path) -> dict:
     return {"run": str(run_dir), "dp": dp, "target_height": float(wave["height"]),
             "configuration": {**{k: ph[k] for k in ("kernel", "viscosity", "alpha", "boundary", "density_diffusion")},
                               "settle": float(case["time"].get("settle", 0.0))},
-            "gauges": [float(x) for x in xg], "heights": heights,
+            "gauges": [float(x) for x in xg], "heights": heights, "second_heights": second,
             "windows": [[float(a), float(b)] for a, b in zip(t0, t1)],
             "ratio_to_first": ratios, "biesel_height": h_biesel, "generation_ratio": generation,
             "criteria": {"keep_3pc_at_1_to_4m": met_keep, "generation_within_5pc": met_gen},

@@ -21,7 +21,7 @@ from pysph_driver import waves  # noqa: E402
 run=sys.argv[1]; w0,w1=float(sys.argv[2]),float(sys.argv[3]); T=1.0
 with RunFile(run) as rf:
     t,x,eta=rf.gauges(); p=rf.series('paddle'); case=rf.case()
-d=case.water.still_water_depth; D=case.paddle.gauge_offset*case.particles.dp
+d=case.water.still_water_depth; D=case.paddle.gauge_distances(case.particles.dp)[0]
 om=2*math.pi/T; k=float(waves.wavenumber(T,d)); Tb=float(waves.biesel_piston(k*d)); E=float(waves.piston_near_field(1/T,d,D))
 dt=0.01; n=int(round((w1-w0)/dt)); tu=w0+dt*np.arange(n)
 amp=lambda tt,yy: harmonic_amplitudes(np.interp(tu,tt[np.isfinite(yy)],yy[np.isfinite(yy)]),dt,T,(tu[0],tu[-1]),t0=tu[0],n_harmonics=1)[0,0]

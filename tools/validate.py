@@ -601,7 +601,7 @@ def _irregular_case(dp: float, control: str, gains: list | None = None, boundary
     IRR_ARRAY as well.  kernel: the paper's quadratic, or the cubic spline, whose waves follow
     linear dispersion (docs/methods.md section 2).  short: the whole-repeat-period absorption
     design of IRR_SHORT (its repeat period, stop and end).  hs: the target's Hs.  gauge_offset:
-    the absorbing paddle's gauge distance in front of it, in dp (`paddle.gauge_offset`).
+    the absorbing paddle's gauge distance in front of it, in dp (`paddle.gauge_distance` / dp).
     gauge_count: a strip of that many gauges, IRR_GAUGE_SPACING dp apart from gauge_offset on
     (`paddle.gauge_count`)."""
     w = irregular_windows()
@@ -637,7 +637,7 @@ snapshot_interval = 2.0
 type = "piston"
 control = "{control}"
 {IRR_ABSORBERS[absorber][2] if control == "absorbing" else ""}
-{f"gauge_offset = {gauge_offset:g}" if abs(gauge_offset - IRR_GAUGE) > 1e-12 else ""}
+{f"gauge_distance = {gauge_offset * dp:g}" if abs(gauge_offset - IRR_GAUGE) > 1e-12 else ""}
 {f"gauge_count = {gauge_count}" if gauge_count > 1 else ""}
 [wave]
 {calibration}
@@ -1405,7 +1405,8 @@ def _sec_breakwater(res: dict) -> _Section | None:
              f"dp = {b['dp']:g} m for {b['tmax']:g} s, once with the absorbing paddle and once with a plain "
              f"piston; analysis window {'-'.join(f'{v:g}' for v in w)} s. The paper: dp = 3.97 mm, 40 s. "
              "Kr is Mansard & Funke's on the gauges in front of the structure; the force is the horizontal "
-             "force per metre of wall.", "",
+             "force per metre of wall. The absorbing paddle's start-up ramp and gauge distance, measured: "
+             "[paddle_setup.md](validation/paddle_setup.md).", "",
              f"Command: `python tools/validate.py --only breakwater --dp {b['dp']:g} --tmax {b['tmax']:g}`.", "",
              "| quantity | with absorption | without | Didier & Neves (with / without) |", "|---|---|---|---|",
              f"| reflection coefficient, Mansard & Funke | {a['Kr_MF']:.3f} | {n['Kr_MF']:.3f} | 0.47 / - |",
@@ -1812,6 +1813,19 @@ def _sec_propagation(res: dict) -> _Section | None:
         figure = _fig(f"propagation_dp{p['dp']:g}.png")
         lost = {name: 1.0 - c["ratio_to_first"]["4"] for name, c in p["configs"].items()}
         lines += ["", f"Heights at 0.5, 1, ..., 5.5 m (m) - {heights}. Figure: {figure}.", ""]
+        rec = p["configs"].get("recommended", {})
+        if rec.get("second_heights"):
+            h1, h2 = (np.array([np.nan if v is None else v for v in rec[k][:11]]) for k in ("heights", "second_heights"))
+            lo, hi = int(np.nanargmin(h2)), int(np.nanargmax(h2))
+            r = float(np.corrcoef(h1[np.isfinite(h1 + h2)], h2[np.isfinite(h1 + h2)])[0, 1])
+            lines += ["The height of the second harmonic at the same gauges (recommended set-up, m): "
+                      + ", ".join("n/a" if v is None else f"{v:.4f}" for v in rec["second_heights"][:11])
+                      + f". A first-order piston also makes a free second harmonic, which beats with the bound one "
+                      f"along the flume (the beat length is 2.1 m for this wave) and trades energy with the "
+                      f"fundamental: the second harmonic is highest at {c['gauges'][hi]:g} m and lowest at "
+                      f"{c['gauges'][lo]:g} m, and the fundamental's height moves against it (correlation "
+                      f"{r:+.2f} over 0.5-5.5 m). So the heights above swing with the beat as well as falling with "
+                      "the damping, and H(x)/H(0.5 m) mixes the two.", ""]
         if {"paper", "recommended"} <= set(lost):
             def names(which):
                 return " and ".join(f"the {n} set-up" for n in which) or "neither set-up"
