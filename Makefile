@@ -26,7 +26,7 @@ $(PY):
 
 $(STAMP): $(PY) pyproject.toml meson.build meson.options | gfortran
 	$(PIP) install -q --upgrade pip
-	$(PIP) install -q numpy "f90wrap>=0.3,<0.4" h5py matplotlib meshio "dask[distributed]" meson-python meson ninja pytest
+	$(PIP) install -q numpy "f90wrap>=0.3,<0.4" h5py matplotlib meshio "dask[distributed]" meson-python meson ninja fypp pytest ruff
 	$(PIP) install -q --no-build-isolation -e .
 	@touch $(STAMP)
 
@@ -39,9 +39,10 @@ DEMO_T  ?= 20
 demo: install
 	$(PY) -m pysph_driver run cases/breakwater.toml --out demo/breakwater --overwrite --dp $(DEMO_DP) --tmax $(DEMO_T)
 	$(PY) -m pysph_driver analyse demo/breakwater --figures demo/breakwater/figures
-	$(PY) -m pysph_driver export-csv demo/breakwater demo/breakwater/csv
+	$(PY) -m pysph_driver export-csv demo/breakwater --out demo/breakwater/csv
 
 test: install
+	$(VENV)/bin/ruff check pysph_driver tools tests
 	$(PY) -m pytest -q -m "not validation" --durations=15 tests
 
 validate: install

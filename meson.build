@@ -36,17 +36,28 @@ fflags += fc.get_supported_arguments(['-funroll-loops', '-fopenmp-simd', '-fno-t
 
 omp = dependency('openmp', language: 'fortran', required: get_option('openmp'))
 
+# fypp templates, expanded by the build, which tracks what they include: the particle
+# state and the routines over all its fields, made from the one table of fields
+# (fortran/sph_fields.fypp), and the sources written once for two kinds (the pair loop in
+# double and in single precision).
+fypp = [py, '-m', 'fypp', '-I', meson.current_source_dir() / 'fortran']
+templated = {}
+foreach name : ['sph_state', 'sph_particles', 'sph_kernels', 'sph_forces']
+  templated += {name: custom_target(name,
+    input: 'fortran' / name + '.fypp',
+    output: name + '.f90',
+    depfile: name + '.f90.d',
+    command: fypp + ['@INPUT@', '@OUTPUT@', '--depfile', '@DEPFILE@'])}
+endforeach
+
 # Internal modules (order matters only for the reader; meson scans module dependencies).
 core_sources = files(
   'fortran/sph_kinds.f90',
-  'fortran/sph_kernels.f90',
   'fortran/sph_eos.f90',
-  'fortran/sph_state.f90',
   'fortran/sph_neighbours.f90',
   'fortran/sph_boundaries.f90',
   'fortran/sph_mdbc.f90',
   'fortran/sph_viscosity.f90',
-  'fortran/sph_forces.f90',
   'fortran/sph_filter.f90',
   'fortran/sph_integrator.f90',
   'fortran/sph_gauges.f90',
@@ -54,10 +65,8 @@ core_sources = files(
   'fortran/sph_gather.c',
 )
 # The modules Python sees: the particle state (numpy views) and the thin API.
-wrapped_sources = files('fortran/sph_state.f90', 'fortran/flume_api.f90')
-
 wrapper = custom_target('f90wrap',
-  input: wrapped_sources,
+  input: [templated['sph_state'], files('fortran/flume_api.f90')],
   output: ['f90wrap_sph_state.f90', 'f90wrap_flume_api.f90', 'flumecore.py',
            '_flumecoremodule.c', '_flumecore-f2pywrappers.f'],
   command: [py, files('tools/run_f90wrap.py'), '@OUTDIR@', files('fortran/kind_map'),
@@ -69,7 +78,9 @@ wrapper = custom_target('f90wrap',
 )
 
 py.extension_module('_flumecore',
-  core_sources, wrapper[0], wrapper[1], wrapper[3], wrapper[4],
+  core_sources, templated['sph_state'], templated['sph_particles'], templated['sph_kernels'],
+  templated['sph_forces'],
+  wrapper[0], wrapper[1], wrapper[3], wrapper[4],
   incdir_f2py / 'fortranobject.c',
   include_directories: inc,
   fortran_args: fflags,
@@ -93,7 +104,9 @@ py.install_sources(
   'pysph_driver/engine.py',
   'pysph_driver/errors.py',
   'pysph_driver/geometry.py',
+  'pysph_driver/inputs.py',
   'pysph_driver/legacy.py',
+  'pysph_driver/options.py',
   'pysph_driver/output.py',
   'pysph_driver/paddle.py',
   'pysph_driver/plots.py',
@@ -101,10 +114,13 @@ py.install_sources(
   'pysph_driver/progress.py',
   'pysph_driver/provenance.py',
   'pysph_driver/report.py',
+  'pysph_driver/rundata.py',
+  'pysph_driver/runanalysis.py',
   'pysph_driver/overtopping.py',
   'pysph_driver/runner.py',
   'pysph_driver/sweep.py',
   'pysph_driver/vtk_export.py',
+  'pysph_driver/wavemaker.py',
   'pysph_driver/waves.py',
   subdir: 'pysph_driver',
 )

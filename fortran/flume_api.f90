@@ -5,6 +5,7 @@
 module flume_api
   use sph_kinds, only: dp, msg_len
   use sph_state
+  use sph_particles, only: particles_allocate, particles_bytes, N_FIELDS, field_name
   use sph_kernels, only: kernel_is_valid, kernel_values, kernel_gradient_factors
   use sph_neighbours, only: grid_setup, grid_sort, grid_cell_range, grid_cell_xz, n_sorts, grid_needs_sort, &
                             grid_memory, grid_saved_state, grid_restore
@@ -21,7 +22,7 @@ module flume_api
   public :: api_overtopping_flux, api_volume_beyond
   public :: api_neighbour_counts, api_neighbour_list, api_kernel
   public :: api_set_threads, api_threads, api_last_error, api_statistics, api_sort
-  public :: api_set_zone, api_set_pivot, api_check, api_memory
+  public :: api_set_zone, api_set_pivot, api_check, api_memory, api_field_count, api_field_name
   public :: api_grid_state, api_grid_restore, api_counters, api_set_counters
 
   character(len=msg_len), save :: last_error = ''
@@ -46,40 +47,26 @@ contains
   subroutine api_allocate(n, status)
     integer, intent(in) :: n
     integer, intent(out) :: status
-    integer :: k
     status = 0
     if (n < 1) then
       call fail(status, 2, 'the particle count must be positive'); return
     end if
-    call release()
-    ps%n = n
-    allocate(ps%x(n), ps%z(n), ps%u(n), ps%w(n), ps%rho(n), ps%p(n), ps%mass(n))
-    allocate(ps%kind(n), ps%group(n), ps%id(n))
-    allocate(ps%xref(n), ps%zref(n), ps%nx(n), ps%nz(n), ps%nxref(n), ps%nzref(n), ps%spacing(n), ps%wall_depth(n))
-    allocate(ps%ax(n), ps%az(n), ps%drho(n), ps%ux(n), ps%wx(n), ps%fx(n), ps%fz(n))
-    allocate(ps%x0(n), ps%z0(n), ps%u0(n), ps%w0(n), ps%rho0(n))
-    allocate(ps%sxx(n), ps%sxz(n), ps%szz(n), ps%txx(n), ps%txz(n), ps%tzz(n), ps%cs(n))
-    ps%x = 0; ps%z = 0; ps%u = 0; ps%w = 0; ps%rho = cfg%rho_ref; ps%p = 0; ps%mass = 0
-    ps%kind = FLUID; ps%group = 0
-    ps%id = [(k, k = 0, n - 1)]
-    ps%xref = 0; ps%zref = 0; ps%nx = 0; ps%nz = 0; ps%nxref = 0; ps%nzref = 0; ps%spacing = 0; ps%wall_depth = 0
-    ps%ax = 0; ps%az = 0; ps%drho = 0; ps%ux = 0; ps%wx = 0; ps%fx = 0; ps%fz = 0
-    ps%x0 = 0; ps%z0 = 0; ps%u0 = 0; ps%w0 = 0; ps%rho0 = 0
-    ps%sxx = 0; ps%sxz = 0; ps%szz = 0; ps%txx = 0; ps%txz = 0; ps%tzz = 0; ps%cs = 0
+    call particles_allocate(n)
     n_dropped = 0
     verlet_started = .false.
   end subroutine api_allocate
 
-  subroutine release()
-    if (allocated(ps%x)) then
-      deallocate(ps%x, ps%z, ps%u, ps%w, ps%rho, ps%p, ps%mass, ps%kind, ps%group, ps%id)
-      deallocate(ps%xref, ps%zref, ps%nx, ps%nz, ps%nxref, ps%nzref, ps%spacing, ps%wall_depth)
-      deallocate(ps%ax, ps%az, ps%drho, ps%ux, ps%wx, ps%fx, ps%fz)
-      deallocate(ps%x0, ps%z0, ps%u0, ps%w0, ps%rho0)
-      deallocate(ps%sxx, ps%sxz, ps%szz, ps%txx, ps%txz, ps%tzz, ps%cs)
-    end if
-    ps%n = 0
-  end subroutine release
+  !> The number of particle fields (fortran/sph_fields.fypp) and the name of field k.
+  subroutine api_field_count(n)
+    integer, intent(out) :: n
+    n = N_FIELDS
+  end subroutine api_field_count
+
+  subroutine api_field_name(k, name)
+    integer, intent(in) :: k
+    character(len=16), intent(out) :: name
+    name = field_name(k)
+  end subroutine api_field_name
 
   !> Filter zone k (1-based) = [xmin, xmax] x [zmin, zmax]; n_filter_zones is set to k.
   subroutine api_set_zone(k, xmin, xmax, zmin, zmax, status)
@@ -318,7 +305,7 @@ contains
   subroutine api_memory(bytes)
     real(dp), intent(out) :: bytes
     bytes = 0.0_dp
-    if (allocated(ps%x)) bytes = real(ps%n, dp) * (34.0_dp * 8.0_dp + 3.0_dp * 4.0_dp)
+    if (allocated(ps%x)) bytes = particles_bytes()
     bytes = bytes + grid_memory() + forces_memory() + filter_memory()
   end subroutine api_memory
 
@@ -326,7 +313,6 @@ contains
   subroutine api_set_threads(n)
     integer, intent(in) :: n
     !$ if (n > 0) call omp_set_num_threads(n)
-    if (.false.) print *, n
   end subroutine api_set_threads
 
   !> Number of threads the parallel loops use (1 without OpenMP).

@@ -18,6 +18,7 @@ module sph_neighbours
   use, intrinsic :: iso_c_binding, only: c_int, c_double
   use sph_kinds, only: dp
   use sph_state, only: ps, cfg, particle_set, INACTIVE, FLUID, BC_REPULSIVE
+  use sph_particles, only: particles_permute
   implicit none
   private
   public :: grid_setup, grid_sort, grid_needs_sort, grid_cell_range, grid_cell_xz, grid_release
@@ -298,53 +299,8 @@ contains
   end subroutine scan_particle
 
   subroutine permute_all()
-    call permute_real(ps%x); call permute_real(ps%z)
-    call permute_real(ps%u); call permute_real(ps%w)
-    call permute_real(ps%rho); call permute_real(ps%p); call permute_real(ps%mass)
-    call permute_int(ps%kind); call permute_int(ps%group); call permute_int(ps%id)
-    call permute_real(ps%xref); call permute_real(ps%zref)
-    call permute_real(ps%nx); call permute_real(ps%nz)
-    call permute_real(ps%nxref); call permute_real(ps%nzref); call permute_real(ps%spacing)
-    call permute_real(ps%wall_depth)
-    call permute_real(ps%ax); call permute_real(ps%az); call permute_real(ps%drho)
-    call permute_real(ps%ux); call permute_real(ps%wx)
-    call permute_real(ps%fx); call permute_real(ps%fz)
-    call permute_real(ps%x0); call permute_real(ps%z0)
-    call permute_real(ps%u0); call permute_real(ps%w0); call permute_real(ps%rho0)
-    call permute_real(ps%sxx); call permute_real(ps%sxz); call permute_real(ps%szz)
-    call permute_real(ps%txx); call permute_real(ps%txz); call permute_real(ps%tzz)
-    call permute_real(ps%cs)
+    call particles_permute(perm, rbuf, ibuf)
   end subroutine permute_all
-
-  subroutine permute_real(a)
-    real(dp), intent(inout) :: a(:)
-    integer :: k
-    !$omp parallel do schedule(static)
-    do k = 1, ps%n
-      rbuf(k) = a(perm(k))
-    end do
-    !$omp end parallel do
-    !$omp parallel do schedule(static)
-    do k = 1, ps%n
-      a(k) = rbuf(k)
-    end do
-    !$omp end parallel do
-  end subroutine permute_real
-
-  subroutine permute_int(a)
-    integer, intent(inout) :: a(:)
-    integer :: k
-    !$omp parallel do schedule(static)
-    do k = 1, ps%n
-      ibuf(k) = a(perm(k))
-    end do
-    !$omp end parallel do
-    !$omp parallel do schedule(static)
-    do k = 1, ps%n
-      a(k) = ibuf(k)
-    end do
-    !$omp end parallel do
-  end subroutine permute_int
 
   !> Index range (j1..j2) of the particles of the cell in column ix, row iz (0-based,
   !> clamped to the grid; empty when j2 < j1).

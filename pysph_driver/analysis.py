@@ -786,3 +786,16 @@ def paddle_response(stroke, eta_gauge, dt: float, depth: float, gauge_offset, ba
         resp.append(cross / pl if pl > 0 else np.nan)
         coh.append(abs(cross) ** 2 / (pl * pm) if pl > 0 and pm > 0 else 0.0)
     return PaddleResponse(np.asarray(centres), np.asarray(resp), np.asarray(coh), (w0, w1), float(np.mean(offsets)))
+
+
+def running_mean(y: np.ndarray, n: int) -> np.ndarray:
+    """Centred moving average over n samples (NaN where the window leaves the record)."""
+    out = np.full(y.size, np.nan)
+    n = int(n)
+    if n < 1 or y.size < n:
+        return out
+    c = np.cumsum(np.r_[0.0, y])
+    m = (c[n:] - c[:-n]) / n
+    h = (n - 1) // 2
+    out[h:h + m.size] = m
+    return out

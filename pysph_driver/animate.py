@@ -50,8 +50,7 @@ def _writer(out: Path, fps: float):
 def animate(run_path: str | Path, out: str | Path, field: str = "p", fps: float = 10.0,
             every: int = 1, dpi: int = 100, width: float = 10.0) -> Path:
     """Write the animation of a run's snapshots to ``out`` (.gif or .mp4); returns the path."""
-    from .output import RunFile
-    from .output import open_run
+    from .output import RunFile, open_run
     out = Path(out)
     if field not in FIELDS:
         raise InputError(f"unknown field {field!r} (expected one of: {', '.join(FIELDS)})", "--field")

@@ -86,7 +86,7 @@ def load_case(path_or_toml: str | Path, **overrides: Any):
     for the dot) or ``**{"wave.height": 0.08}``; values are Python numbers, booleans,
     strings or lists.  Bad input raises :class:`pysph_driver.errors.InputError`."""
     from .case import case_from_text
-    from .cli import load_any_case
+    from .inputs import load_any_case
     items = overrides_from_kwargs(overrides)
     if isinstance(path_or_toml, Path):
         return load_any_case(path_or_toml, items)

@@ -30,8 +30,8 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -65,9 +65,10 @@ def default_steps(n: int) -> int:
 def spacing_for(name: str, n_fluid: int) -> float:
     """Particle spacing that gives about n_fluid fluid particles (the fluid count scales as
     dp^-2: measured at a coarse spacing, then refined once at the estimate)."""
+    import logging
+
     from .case import load_case
     from .geometry import build_particles
-    import logging
     logging.getLogger("pysph_driver").setLevel(logging.WARNING)
     path = case_path(name)
     dp = load_case(path).particles.dp
@@ -117,9 +118,9 @@ def _worker(spec: dict) -> dict:
     """One measurement (runs in its own process)."""
     import logging
     logging.getLogger("pysph_driver").setLevel(logging.WARNING)
+    from . import flumecore  # noqa: F401  (load the extension before the baseline)
     from .case import load_case
     from .runner import Run
-    from . import flumecore  # noqa: F401  (load the extension before the baseline)
     rss0 = _rss_now()
     _reset_peak()
     case = load_case(spec["case_file"], [f"particles.dp={spec['dp']!r}", *spec.get("set", [])])
@@ -217,6 +218,7 @@ def _state_key(case) -> str:
     time.t_end) and of the code version: two benchmarks share a developed state only if they
     would build the same run with the same code (a restart refuses another code's checkpoint)."""
     import hashlib
+
     from .case import to_dict
     from .provenance import code_version
     c = to_dict(case)
@@ -228,7 +230,7 @@ def _state_key(case) -> str:
 def _develop(case_file: str, overrides: list[str], t_develop: float, threads: int, state_dir: Path) -> None:
     """Run the case to t_develop and leave run.h5 and checkpoint.npz in state_dir."""
     code = ("import json, sys, logging; logging.basicConfig(level=logging.INFO, format='%(message)s'); "
-            "from pysph_driver.cli import load_any_case; from pysph_driver.runner import Run; "
+            "from pysph_driver.inputs import load_any_case; from pysph_driver.runner import Run; "
             "a = json.loads(sys.argv[1]); case = load_any_case(a['case'], a['set']); "
             "run = Run(case, out_dir=a['out'], threads=a['threads']); "
             "r = run.run(a['t'], checkpoint_at_end=True); assert r.status == 'completed', r.message")
@@ -248,6 +250,7 @@ def _timed_run(state_dir: Path, work: Path, case_file: str, overrides: list[str]
     """Continue the developed state to t_end with ``pysph-driver run --restart`` (a fresh
     process: the whole run as a user runs it, output and all) and time it."""
     import h5py
+
     from .checkpoint import load
     shutil.rmtree(work, ignore_errors=True)
     shutil.copytree(state_dir, work)

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, get_args, get_origin, get_type_hints
 
+from . import options
 from .errors import InputError
 
 log = logging.getLogger(__name__)
@@ -38,11 +39,11 @@ def spec(default: Any = dataclasses.MISSING, *, unit: str = "", doc: str = "",
     return field(default=default, metadata=meta)
 
 
-KERNELS = ("quadratic", "cubic", "wendland", "gaussian")
-VISCOSITIES = ("artificial", "laminar", "laminar_sps")
-BOUNDARIES = ("repulsive", "dynamic", "extrapolated", "mdbc")
-FILTERS = ("none", "shepard", "mls")
-SCHEMES = ("predictor_corrector", "verlet", "symplectic", "leapfrog")
+KERNELS = options.names("physics.kernel")
+VISCOSITIES = options.names("physics.viscosity")
+BOUNDARIES = options.names("physics.boundary")
+FILTERS = options.names("physics.density_filter")
+SCHEMES = options.names("time.scheme")
 LATTICES = ("sc", "bcc", "hex")
 PADDLE_TYPES = ("none", "piston", "flap", "prescribed")
 CONTROLS = ("none", "absorbing")
@@ -125,8 +126,8 @@ class Physics:
     sps_cs: float = spec(0.12, doc="Smagorinsky constant (SPS)", ge=0.0)
     sps_ci: float = spec(0.0066, doc="isotropic SPS constant C_I", ge=0.0)
     boundary: str = spec("repulsive", doc="boundary condition: repulsive (Monaghan & Kos 1999, one layer), dynamic (Dalrymple & Knio 2001, wall density by continuity), extrapolated (the dynamic layers with the pressure extrapolated from the fluid, Adami, Hu & Adams 2012), mdbc (the dynamic layers with each particle's density extrapolated from the fluid at its mirror image through the wall's face, English et al. 2022)", choices=BOUNDARIES)
-    wall_slip: str = spec("free_slip", doc="mdbc boundary: the velocity the wall shows the fluid: free_slip (the fluid's at the ghost node, its normal component mirrored about the wall's, the tangential one kept), no_slip (the fluid's at the ghost node mirrored about the wall's) or wall_velocity (the wall's own, as dynamic boundaries and English et al. 2022 have it: no suction on water leaving the wall)", choices=("free_slip", "no_slip", "wall_velocity"))
-    wall_pressure: str = spec("gradient", doc="mdbc boundary: from the ghost node to the wall particle, gradient (rho_b = rho_g + (x_b - x_g) . grad rho_g, English et al. 2022) or hydrostatic (p_b = p_g + 2 d rho0 (g - a_wall) . n, pressure cloning: no noise from the density gradient of a thin sheet of water)", choices=("gradient", "hydrostatic"))
+    wall_slip: str = spec("free_slip", doc="mdbc boundary: the velocity the wall shows the fluid: free_slip (the fluid's at the ghost node, its normal component mirrored about the wall's, the tangential one kept), no_slip (the fluid's at the ghost node mirrored about the wall's) or wall_velocity (the wall's own, as dynamic boundaries and English et al. 2022 have it: no suction on water leaving the wall)", choices=options.names("physics.wall_slip"))
+    wall_pressure: str = spec("gradient", doc="mdbc boundary: from the ghost node to the wall particle, gradient (rho_b = rho_g + (x_b - x_g) . grad rho_g, English et al. 2022) or hydrostatic (p_b = p_g + 2 d rho0 (g - a_wall) . n, pressure cloning: no noise from the density gradient of a thin sheet of water)", choices=options.names("physics.wall_pressure"))
     wall_viscosity: float = spec(0.0, unit="m^2/s", doc="repulsive boundary: wall viscosity (SPHysics)", ge=0.0)
     dbc_every: int = spec(1, doc="dynamic boundary: wall density updated every N steps (SPHysics ndt_DBCPerform)", ge=1)
     dbc_clamp: bool = spec(True, doc="dynamic, extrapolated and mdbc boundaries: keep wall density >= rho0 (SPHysics)")
@@ -144,9 +145,9 @@ class Physics:
     filter_zones: list = spec(factory=list, unit="m",
                               doc="boxes [[xmin, xmax, zmin, zmax], ...] where the filter acts (empty = everywhere)")
     density_diffusion: str = spec("none", doc="density diffusion of fluid pairs: molteni (delta-SPH, Molteni & Colagrossi 2009) or fourtakas (the same with each pair's hydrostatic density difference taken out, Fourtakas et al. 2019, so that it leaves a hydrostatic column as it is)",
-                                  choices=("none", "molteni", "fourtakas"))
+                                  choices=options.names("physics.density_diffusion"))
     delta: float = spec(0.1, doc="delta-SPH coefficient", ge=0.0)
-    precision: str = spec("auto", doc="arithmetic of the pair loop: mixed (partner data, kernel, pair terms and their sums in single precision, the state and the time integration in double; for domains at most 8192 particle spacings long), double, or auto (mixed where the domain allows it, else double)", choices=("auto", "double", "mixed"))
+    precision: str = spec("auto", doc="arithmetic of the pair loop: mixed (partner data, kernel, pair terms and their sums in single precision, the state and the time integration in double; for domains at most 8192 particle spacings long), double, or auto (mixed where the domain allows it, else double)", choices=("auto", *options.names("physics.precision")))
 
 
 @dataclass
@@ -254,7 +255,18 @@ class Checks:
     """Instability detection."""
     density_bounds: list = spec(factory=lambda: [0.8, 1.2], doc="allowed rho/rho0 of fluid particles [low, high]")
     on_escape: str = spec("stop", doc="a particle leaving the domain: stop the run, or drop it and count it",
-                          choices=("stop", "drop"))
+                          choices=options.names("checks.on_escape"))
+    # the run's monitors (run.h5 /monitors) against limits: a breach warns, or stops the run
+    # (exit status 3, everything written kept), as on_breach says
+    max_inside_solids: int | None = spec(None, unit="particles", doc="at most this many fluid particles inside "
+                                         "a solid (bed, structure, end walls, paddle)", ge=0)
+    max_volume_change: float | None = spec(None, doc="at most this relative change of the fluid's volume", gt=0.0)
+    max_level_change: float | None = spec(None, unit="m", doc="at most this change of the mean free surface along "
+                                          "the flume from the still-water level", gt=0.0)
+    max_paddle_drift: float | None = spec(None, unit="m", doc="at most this mean displacement of the paddle from "
+                                          "its target motion over the last wave period (the drift)", gt=0.0)
+    on_breach: str = spec("warn", doc="a monitor beyond its limit: warn (once per monitor) or stop the run",
+                          choices=("warn", "stop"))
 
 
 @dataclass
@@ -341,9 +353,21 @@ def case_from_text(text: str, source: str = "<case>", overrides: list[str] | Non
             except (ValueError, IndexError):
                 pass
         raise InputError(f"malformed TOML: {msg}", source, line=line) from None
+    return dict_with_overrides(data, source, overrides)
+
+
+def dict_with_overrides(data: dict, source: str, overrides: list[str] | None) -> Case:
+    """The case of data with the command line's --set items: a mistake in an item is named
+    as the command line's ("--set wave.hieght=0.1"), not the file's."""
+    given = {}
     for item in overrides or []:
-        apply_override(data, item)
-    return case_from_dict(data, source)
+        given[apply_override(data, item)] = item
+    try:
+        return case_from_dict(data, source)
+    except InputError as exc:
+        if exc.key in given:
+            raise InputError(exc.message, f"command line, --set {given[exc.key]}") from None
+        raise
 
 
 def stored_case(text: str, source: str) -> Case:
@@ -379,7 +403,8 @@ def parse_value(text: str) -> Any:
         return text
 
 
-def apply_override(data: dict, item: str) -> None:
+def apply_override(data: dict, item: str) -> str:
+    """Put one --set key=value into a case's table; returns the key."""
     if "=" not in item:
         raise InputError(f"--set needs key=value, got '{item}'", "command line")
     key, value = item.split("=", 1)
@@ -387,6 +412,15 @@ def apply_override(data: dict, item: str) -> None:
     parts = key.split(".")
     if not all(parts):
         raise InputError(f"--set: bad key '{key}'", "command line")
+    if parts[0] not in SECTIONS and key not in ("name", "description"):
+        raise InputError(f"unknown section '{parts[0]}' (expected one of: {', '.join(SECTIONS)})",
+                         f"command line, --set {item}")
+    if len(parts) == 2 and parts[0] in SECTIONS:
+        fields = [f.name for f in dataclasses.fields(SECTIONS[parts[0]]) if not f.metadata.get("internal")]
+        if key in RENAMED:
+            raise InputError(RENAMED[key], f"command line, --set {item}")
+        if parts[1] not in fields:
+            raise InputError(f"unknown key (expected one of: {', '.join(fields)})", f"command line, --set {item}")
     node = data
     for p in parts[:-1]:
         nxt = node.setdefault(p, {})
@@ -394,6 +428,7 @@ def apply_override(data: dict, item: str) -> None:
             raise InputError(f"--set: '{p}' is not a table", "command line", key=key)
         node = nxt
     node[parts[-1]] = parse_value(value.strip())
+    return key
 
 
 def case_from_dict(data: dict, source: str = "<case>") -> Case:
@@ -809,7 +844,7 @@ def _toml_value(v: Any) -> str:
 def to_toml(case: Case) -> str:
     """The fully resolved case (every default filled in) as TOML; None values are omitted."""
     d = to_dict(case)
-    lines = [f"# resolved case written by pysph-driver", f"name = {_toml_value(d['name'])}",
+    lines = ["# resolved case written by pysph-driver", f"name = {_toml_value(d['name'])}",
              f"description = {_toml_value(d['description'])}", ""]
     for section in SECTIONS:
         table = d[section]

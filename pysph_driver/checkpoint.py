@@ -14,10 +14,12 @@ from __future__ import annotations
 import json
 import logging
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from .engine import particle_fields
 from .errors import InputError
 from .provenance import code_version
 
@@ -25,11 +27,9 @@ log = logging.getLogger(__name__)
 
 FORMAT = "pysph-driver checkpoint 1"
 
-PARTICLE_ARRAYS = ("x", "z", "u", "w", "rho", "p", "mass", "kind", "group", "id", "xref", "zref",
-                   "nx", "nz", "nxref", "nzref", "spacing", "wall_depth", "ax", "az", "drho", "ux", "wx", "fx",
-                   "fz", "x0", "z0", "u0", "w0", "rho0", "sxx", "sxz", "szz", "txx", "txz", "tzz", "cs")
-
-# fields that never change in a run, which checkpoints written before they existed lack: on
+# A checkpoint holds every particle array of the core, by the names of its table of fields
+# (fortran/sph_fields.fypp, read through engine.particle_fields).
+# Fields that never change in a run, which checkpoints written before they existed lack: on
 # restart they come from the particles the case builds (in the checkpoint's order, by id)
 FROM_GEOMETRY = ("wall_depth",)
 
@@ -39,10 +39,7 @@ def save(run, path: str | Path) -> Path:
     from .case import to_toml
     path = Path(path)
     eng = run.engine
-    arrays: dict[str, np.ndarray] = {}
-    for name in PARTICLE_ARRAYS:
-        arrays["ps_" + name] = np.array(getattr(eng.ps, name))
-    arrays["grid_xs"], arrays["grid_zs"], arrays["grid_ks"] = eng.sort_positions()
+    core, arrays = eng.get_state()
     probes = run.probes.state()
     series_meta = {}
     for name, s in probes.pop("series").items():
@@ -53,9 +50,9 @@ def save(run, path: str | Path) -> Path:
         "format": FORMAT,
         "code_version": code_version(),
         "case_toml": to_toml(run.case),
-        "time": eng.time, "step": eng.step_number, "dt": run.dt,
+        "time": core["time"], "step": core["step"], "dt": run.dt,
         "next_snapshot": run.next_snapshot, "n_snapshots": run.n_snapshots,
-        "engine": eng.counters(),
+        "engine": core["engine"],
         "controllers": {k: _jsonable(c.state()) for k, c in run.controllers.items()},
         "probes": _jsonable(probes), "series_flushed": series_meta,
         "writer": {"n_snap": run.writer.n_snap if run.writer is not None else 0},
@@ -90,7 +87,7 @@ def load(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError, EOFError) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
         raise InputError(f"not a readable checkpoint ({exc})", str(path)) from None
     if "state" not in arrays:
         raise InputError("not a pysph-driver checkpoint", str(path))
@@ -100,7 +97,7 @@ def load(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
         raise InputError("corrupt checkpoint state", str(path)) from None
     if state.get("format") != FORMAT:
         raise InputError("not a pysph-driver checkpoint (unknown format)", str(path))
-    missing = [n for n in PARTICLE_ARRAYS if "ps_" + n not in arrays and n not in FROM_GEOMETRY]
+    missing = [n for n in particle_fields() if "ps_" + n not in arrays and n not in FROM_GEOMETRY]
     missing += [n for n in ("grid_xs", "grid_zs", "grid_ks") if n not in arrays]
     if missing:
         raise InputError(f"checkpoint lacks the arrays {', '.join(missing)}", str(path))
@@ -111,8 +108,8 @@ def load(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
 def check_code_version(saved: str | None, source: str) -> None:
     """Refuse to continue a run with code other than the one that wrote its checkpoint, so
     that no result mixes two versions of the code.  A tree with uncommitted changes to the
-    code (``+modified``) cannot be told from another such tree: the restart is allowed with a
-    warning."""
+    code (``+modified``) cannot be told from another such tree: the restart is allowed, and
+    Run.from_checkpoint warns once everything else has been checked."""
     now = code_version()
     if saved is None:
         raise InputError(f"the checkpoint does not name the code that wrote it; this is {now}: "
@@ -120,9 +117,6 @@ def check_code_version(saved: str | None, source: str) -> None:
     if saved != now:
         raise InputError(f"the checkpoint was written by code {saved}, this is {now}: continue it "
                          f"with a checkout of {saved.split('+')[0]}, or start the run again", source)
-    if now.endswith("+modified"):
-        log.warning("restarting with uncommitted code changes (%s): the checkpoint cannot tell "
-                    "whether they are the ones it was written with", now)
 
 
 def restore(run, state: dict, arrays: dict[str, np.ndarray]) -> None:
@@ -131,17 +125,9 @@ def restore(run, state: dict, arrays: dict[str, np.ndarray]) -> None:
     if int(state["n_particles"]) != eng.ps.n:
         raise InputError(f"the checkpoint has {state['n_particles']} particles, the case builds {eng.ps.n}",
                          "checkpoint")
-    for name in PARTICLE_ARRAYS:
-        if "ps_" + name in arrays:
-            getattr(eng.ps, name)[:] = arrays["ps_" + name]
-        else:                       # a field older checkpoints lack: the geometry's own
-            getattr(eng.ps, name)[:] = getattr(run.particles, name)[arrays["ps_id"]]
-    # counters first: rebuilding the grid counts as a sort, then the count is put back
-    eng.set_counters(state["engine"])
-    eng.restore_sort_positions(arrays["grid_xs"], arrays["grid_zs"], arrays["grid_ks"],
-                               state["engine"]["sorts"])
-    eng.time = float(state["time"])
-    eng.step_number = int(state["step"])
+    missing = {name: getattr(run.particles, name)[arrays["ps_id"]] for name in FROM_GEOMETRY
+               if "ps_" + name not in arrays}
+    eng.set_state(state, arrays, missing)
     run.dt = float(state["dt"])
     run.next_snapshot = float(state["next_snapshot"])
     run.n_snapshots = int(state["n_snapshots"])

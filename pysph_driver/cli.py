@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .bench import DEVELOP_TIME
 from .errors import EngineError, FlumeError, InputError
+from .inputs import load_any_case
 
 log = logging.getLogger("pysph_driver")
 
@@ -48,56 +49,58 @@ def _positive_int(text: str) -> int:
     return v
 
 
-def load_any_case(path: str | Path, overrides: list[str] | None = None):
-    """A TOML case or an SPHysics deck (decided by content), with --set overrides."""
-    from .case import case_from_dict, case_from_text
-    from .deck import looks_like_deck, read_deck
-    from .legacy import deck_to_dict
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise InputError(f"cannot read ({exc.strerror})", str(p)) from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        text = raw.decode("latin-1")
-    if looks_like_deck(text):
-        data = deck_to_dict(read_deck(p))
-        from .case import apply_override
-        for item in overrides or []:
-            apply_override(data, item)
-        return case_from_dict(data, str(p))
-    if "\x00" in text:
-        raise InputError("not a text file", str(p))
-    return case_from_text(text, str(p), overrides)
+EPILOG = ("exit status: 0 done; 1 an internal error or a failure of the engine; 2 bad input (the "
+          "one line names the file, line or key; nothing is written); 3 the run went unstable, or a "
+          "monitor passed its limit with checks.on_breach = \"stop\" (what was written is kept); 4 "
+          "interrupted (Ctrl-C or SIGTERM: a checkpoint is written, continue with run --restart)")
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="pysph-driver", description="A semi-infinite numerical wave flume (2-D SPH).")
+    from . import __version__
+    from .provenance import code_version
+    p = _Parser(prog="pysph-driver", description="A semi-infinite numerical wave flume (2-D SPH).",
+                epilog=EPILOG)
+    p.add_argument("--version", action="version", version=f"pysph-driver {__version__} (code {code_version()})")
     p.add_argument("--verbose", "-v", action="store_true", help="debug logging")
+    # accepted after the subcommand as well (SUPPRESS: the value given before it stays)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--verbose", "-v", action="store_true", default=argparse.SUPPRESS, help="debug logging")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    _add = sub.add_parser
+
+    def add_parser(name, **kw):
+        return _add(name, parents=[common], epilog=EPILOG, **kw)
+    sub.add_parser = add_parser
 
     r = sub.add_parser("run", help="run a case (TOML) or an SPHysics deck")
     r.add_argument("case", help="case file (TOML) or SPHysics input deck")
     r.add_argument("--out", help="output directory (default: runs/<case name>)")
-    r.add_argument("--tmax", type=_positive_float, help="simulated time (overrides time.t_end)")
-    r.add_argument("--dp", type=_positive_float, help="particle spacing (overrides particles.dp)")
+    r.add_argument("--tmax", type=_positive_float, metavar="SECONDS",
+                   help="simulated time, s (overrides time.t_end)")
+    r.add_argument("--dp", type=_positive_float, metavar="METRES", help="particle spacing, m (overrides particles.dp)")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case key, e.g. --set wave.height=0.08 (repeatable)")
-    r.add_argument("--threads", type=_positive_int, help="OpenMP threads (default: OMP_NUM_THREADS or all cores)")
+    r.add_argument("--threads", type=_positive_int,
+                   help="OpenMP threads (default: OMP_NUM_THREADS or all cores; on a machine whose load "
+                        "leaves fewer free cores, they sleep while they wait unless OMP_WAIT_POLICY is set, "
+                        "and the run says so)")
     r.add_argument("--legacy-output", action="store_true", help="also write SPHysics PART/IPART/EPART/DT files")
-    r.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
-    r.add_argument("--quiet", action="store_true", help="no progress output")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace an existing run directory of the flume's own (refused if it holds anything else)")
+    r.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     r.add_argument("--restart", metavar="CHECKPOINT", help="continue from a checkpoint (appends to its run directory)")
 
     e = sub.add_parser("export-csv", help="write the time series of a run as CSV files")
     e.add_argument("run", help="run.h5 (or its directory)")
-    e.add_argument("dir", help="output directory")
+    e.add_argument("dir", nargs="?", help="output directory (or --out DIR)")
+    e.add_argument("--out", metavar="DIR", help="output directory")
+    e.add_argument("--overwrite", action="store_true", help="replace the CSV files of an existing directory "
+                   "(refused if it holds anything else)")
 
     c = sub.add_parser("convert", help="convert an SPHysics deck to a TOML case")
-    c.add_argument("deck")
-    c.add_argument("--to", required=True, help="TOML file to write")
+    c.add_argument("deck", help="SPHysics 2-D input deck")
+    c.add_argument("--out", "--to", dest="out", required=True, metavar="FILE", help="TOML file to write")
+    c.add_argument("--overwrite", action="store_true", help="replace an existing file")
 
     m = sub.add_parser("compare", help="compare a run with SPHysics output (PART/DT files)")
     m.add_argument("run", help="run.h5 (or its directory)")
@@ -142,7 +145,10 @@ def _build_parser() -> argparse.ArgumentParser:
                        description="One .vtu per snapshot (points (x, 0, z); velocity, pressure, density, "
                                    "kind as point data) and a .pvd time series to open in ParaView.")
     v.add_argument("run", help="run.h5 (or its directory)")
-    v.add_argument("dir", help="output directory")
+    v.add_argument("dir", nargs="?", help="output directory (or --out DIR)")
+    v.add_argument("--out", metavar="DIR", help="output directory")
+    v.add_argument("--overwrite", action="store_true", help="replace the VTK files of an existing directory "
+                   "(refused if it holds anything else)")
     v.add_argument("--every", type=_positive_int, default=1, metavar="N",
                    help="write every N-th snapshot only (default 1)")
     v.add_argument("--prefix", default="particles", help="file name prefix (default: particles)")
@@ -151,7 +157,9 @@ def _build_parser() -> argparse.ArgumentParser:
     n = sub.add_parser("animate", help="animate the particle snapshots (.gif, or .mp4 with ffmpeg)",
                        description="An animation of the snapshots of a run, particles coloured by a field.")
     n.add_argument("run", help="run.h5 (or its directory)")
-    n.add_argument("out", help="output file: .gif (Pillow) or .mp4 (needs ffmpeg)")
+    n.add_argument("file", nargs="?", help="output file: .gif (Pillow) or .mp4 (needs ffmpeg) (or --out FILE)")
+    n.add_argument("--out", metavar="FILE", help="output file")
+    n.add_argument("--overwrite", action="store_true", help="replace an existing file")
     n.add_argument("--field", choices=("p", "speed", "rho"), default="p",
                    help="colour by pressure (p, default), speed or density (rho)")
     n.add_argument("--fps", type=_positive_float, default=10.0, help="frames per second (default 10)")
@@ -173,31 +181,52 @@ def _build_parser() -> argparse.ArgumentParser:
                         "at most one per run)")
     s.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="use a running dask scheduler instead of a local cluster")
-    s.add_argument("--tmax", type=_positive_float, help="simulated time (overrides time.t_end)")
-    s.add_argument("--dp", type=_positive_float, help="particle spacing (overrides particles.dp)")
+    s.add_argument("--tmax", type=_positive_float, metavar="SECONDS",
+                   help="simulated time, s (overrides time.t_end)")
+    s.add_argument("--dp", type=_positive_float, metavar="METRES", help="particle spacing, m (overrides particles.dp)")
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case key in every run (repeatable)")
 
-    b = sub.add_parser("bench", help="measure the speed of the engine")
-    b.add_argument("--case", choices=("dam_break", "flume"), default=None)
-    b.add_argument("--particles", type=_positive_int, nargs="+")
-    b.add_argument("--threads", type=_positive_int, nargs="+")
-    b.add_argument("--steps", type=_positive_int, default=None)
+    b = sub.add_parser("bench", help="measure the speed of the engine",
+                       description="Without --run: steps from rest of two built-in set-ups (not case files) at "
+                                   "several sizes and thread counts. With --run CASE: whole runs of a case from a "
+                                   "developed state, as a user's run goes (docs/performance.md).")
+    b.add_argument("--case", choices=("dam_break", "flume"), default=None,
+                   help="the built-in set-up: a dam break in a box, or a flume of still water with a piston "
+                        "(default: both)")
+    b.add_argument("--particles", type=_positive_int, nargs="+", metavar="N",
+                   help="particle counts to measure (default: a ladder up to about 80,000)")
+    b.add_argument("--threads", type=_positive_int, nargs="+", metavar="N",
+                   help="thread counts to measure (default 1 and all cores; --run: one count)")
+    b.add_argument("--steps", type=_positive_int, default=None, help="time steps per repeat (default: by size)")
     b.add_argument("--repeats", type=_positive_int, default=3,
                    help="timed repeats per measurement (default 3); the table gives their median and best")
     b.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case key in every measurement (repeatable), e.g. physics.precision=mixed")
-    b.add_argument("--json", help="write the results as JSON")
+    b.add_argument("--json", metavar="FILE", help="write the results as JSON")
     b.add_argument("--run", metavar="CASE",
                    help="time whole runs of CASE (a TOML case or a deck) from a developed state: "
                         "each repeat continues a checkpoint taken at --develop seconds for --tmax "
                         "seconds with `pysph-driver run --restart`, probes, paddle and output and all")
-    b.add_argument("--dp", type=_positive_float, help="--run: particle spacing (overrides particles.dp)")
-    b.add_argument("--tmax", type=_positive_float, help="--run: seconds of flume time timed (default 1)")
+    b.add_argument("--dp", type=_positive_float, metavar="METRES",
+                   help="--run: particle spacing, m (overrides particles.dp)")
+    b.add_argument("--tmax", type=_positive_float, metavar="SECONDS", help="--run: flume time timed, s (default 1)")
     b.add_argument("--develop", type=_positive_float, default=DEVELOP_TIME,
                    help="--run: flume time of the developed state (default 5 s, after the wave ramp)")
     b.add_argument("--state-dir", help="--run: where developed states are kept (default runs/bench)")
     return p
+
+
+def _usable_output(out: Path) -> None:
+    """InputError, before anything is written, if the output directory cannot be made or
+    written into: the first ancestor that exists must be a writable directory."""
+    probe = out
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"cannot make the output directory: {probe} is not a directory", str(out))
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write into {probe}", str(out))
 
 
 def _cmd_run(args) -> int:
@@ -218,13 +247,30 @@ def _cmd_run(args) -> int:
         ck = Path(args.restart)
         if not ck.is_file():
             raise InputError("no such checkpoint file", str(ck))
+        # a restart continues the run in its directory, as it was started: options that would
+        # change that are refused, not dropped
+        if args.overwrite:
+            raise InputError("--overwrite with --restart: a restart continues the run in its directory "
+                             "and replaces nothing", "command line")
         out = Path(args.out) if args.out else ck.parent
+        if args.legacy_output and not (out / "IPART").exists():
+            raise InputError("--legacy-output with --restart: the run did not write SPHysics files from its "
+                             "start (a restart keeps the run's own output)", "command line")
         run = Run.from_checkpoint(ck, case=case, out_dir=out, threads=args.threads, progress=progress)
         log.info("%s: restarted from %s at t = %.5f s (step %d)", case.name, ck, run.time, run.step_number)
     else:
         out = Path(args.out) if args.out else Path("runs") / case.name
-        if out.exists() and not args.overwrite and (not out.is_dir() or any(out.iterdir())):
-            raise InputError("output directory exists (use --overwrite to replace it)", str(out))
+        _usable_output(out)
+        if out.exists() and (not out.is_dir() or any(out.iterdir())):
+            if not args.overwrite:
+                raise InputError("output directory exists (use --overwrite to replace it)", str(out))
+            from .output import check_unlocked, foreign_entries
+            foreign = foreign_entries(out)
+            if foreign:
+                shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+                raise InputError(f"--overwrite replaces only a run directory of the flume's own; this one "
+                                 f"holds {shown}: choose another --out", str(out))
+            check_unlocked(out)
         # everything that can fail on input (case, geometry, motion file) fails here, before
         # the output directory is touched
         run = Run(case, threads=args.threads, progress=progress)
@@ -234,6 +280,7 @@ def _cmd_run(args) -> int:
         log.info("%s: %d particles (%d fluid), dp = %g m, h = %.4g m, c0 = %.3g m/s, %d thread(s); output %s",
                  case.name, run.particles.n, run.particles.n_fluid, case.particles.dp, case.h, case.c0,
                  run.engine.threads(), out)
+    warn_if_busy(run.engine.threads())
     _stop_on_signals(run)
     result = run.run()
     if progress is not None:
@@ -263,10 +310,44 @@ def _stop_on_signals(run) -> None:
     signal.signal(signal.SIGTERM, handler)
 
 
+def _output_location(args, positional: str) -> Path:
+    """The output of a writer: --out, or the positional form kept for older command lines."""
+    given = [v for v in (getattr(args, positional), args.out) if v]
+    if not given:
+        raise InputError("give the output with --out", "command line")
+    if len(given) == 2 and Path(given[0]) != Path(given[1]):
+        raise InputError(f"two outputs given ({given[0]} and --out {given[1]}): give one", "command line")
+    out = Path(given[0])
+    _usable_output(out)
+    return out
+
+
+def _writer_directory(args, positional: str, suffixes: tuple[str, ...]) -> Path:
+    """An export directory: new or empty, or with --overwrite one holding nothing but files
+    of this writer's kinds (which are removed first); refused otherwise, before anything is
+    written."""
+    out = _output_location(args, positional)
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a directory", str(out))
+    if out.is_dir() and any(out.iterdir()):
+        if not args.overwrite:
+            raise InputError("output directory exists and is not empty (use --overwrite to replace its files)",
+                             str(out))
+        entries = list(out.iterdir())
+        foreign = [p.name for p in entries if not (p.is_file() and p.suffix.lower() in suffixes)]
+        if foreign:
+            raise InputError(f"--overwrite replaces only the files this command writes ({', '.join(suffixes)}); "
+                             f"this directory holds {', '.join(sorted(foreign)[:3])}", str(out))
+        for p in entries:
+            p.unlink()
+    return out
+
+
 def _cmd_export_csv(args) -> int:
     from .output import export_csv
     run = _existing_run(args.run)
-    for p in export_csv(run, args.dir):
+    out = _writer_directory(args, "dir", (".csv",))
+    for p in export_csv(run, out):
         print(p)
     return EXIT_OK
 
@@ -280,7 +361,12 @@ def _cmd_convert(args) -> int:
     from .case import to_toml
     from .legacy import load_deck_case
     case = load_deck_case(args.deck)
-    out = Path(args.to)
+    out = Path(args.out)
+    _usable_output(out.parent if str(out.parent) else Path("."))
+    if out.exists() and not args.overwrite:
+        raise InputError("exists (use --overwrite to replace it)", str(out))
+    if out.is_dir():
+        raise InputError("is a directory: give the TOML file to write", str(out))
     out.write_text(to_toml(case))
     print(out)
     return EXIT_OK
@@ -319,9 +405,9 @@ def _cmd_analyse(args) -> int:
 
 
 def _cmd_overtopping(args) -> int:
+    from .case import bed_height
     from .output import RunFile
     from .overtopping import summary
-    from .case import bed_height
     run = _existing_run(args.run)
     with RunFile(run) as rf:
         has = "overtopping" in rf.h5
@@ -338,96 +424,21 @@ def _cmd_overtopping(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
-    import numpy as np
-    from .analysis import calibration_gains
-    from .case import bed_height
-    from .output import RunFile
-    from .paddle import target_wave
+    from .wavemaker import run_calibration
     run = _existing_run(args.run)
-    with RunFile(run) as rf:
-        case = rf.case()
-        t, x, eta = rf.gauges()
-    wv = case.wave
-    if wv.type != "irregular" or wv.repeat_period is None:
-        raise InputError("calibration needs an irregular wave with wave.repeat_period", str(run), key="wave")
-    sep = list(case.probes.separation_gauges)
-    if len(sep) < 3:
-        raise InputError("calibration needs three separation gauges (probes.separation_gauges)", str(run))
-    if args.periods < 1:
-        raise InputError("--periods must be >= 1", "command line")
-    dt = case.time.probe_interval
-    n = int(round(args.periods * wv.repeat_period / dt))
-    t1 = args.start + n * dt
-    if args.start < t[0] or t1 > t[-1] + 1e-9:
-        raise InputError(f"the window {args.start:g}-{t1:g} s is outside the record "
-                         f"({t[0]:g}-{t[-1]:g} s)", "command line")
-    tu = args.start + dt * np.arange(n)
-    rows = [i for i, xx in enumerate(x) if any(abs(xx - s) < 1e-9 for s in sep)]
-    E = np.vstack([np.interp(tu, t, eta[i]) for i in rows])
-    try:
-        depth = case.water.still_water_depth - bed_height(case.flume.bed, float(x[rows[0]]))
-        gains = calibration_gains(E, np.asarray(x)[rows], dt, depth,
-                                  target_wave(case), args.start, max_gain=args.max_gain, g=case.physics.g)
-    except ValueError as e:
-        raise InputError(str(e), str(run)) from None
-    print("# [wave] calibration from " + str(run) + f", {args.start:g}-{t1:g} s, gauges "
-          + ", ".join(f"{x[i]:g}" for i in rows) + " m")
-    print("gains = [" + ", ".join(f"[{f:.5f}, {gv:.4f}]" for f, gv in gains) + "]")
+    cal = run_calibration(run, args.start, args.periods, args.max_gain)
+    print("# [wave] calibration from " + str(run) + f", {args.start:g}-{cal.end:g} s, gauges "
+          + ", ".join(f"{x:g}" for x in cal.gauges) + " m")
+    print("gains = [" + ", ".join(f"[{f:.5f}, {gv:.4f}]" for f, gv in cal.gains) + "]")
     return EXIT_OK
 
 
-def _first_reflector(case) -> float:
-    """x of the nearest thing in front of the paddle that reflects waves."""
-    fl, x0 = case.flume, case.paddle.x
-    xs = [fl.bed[-1][0]] + [w.x for w in fl.walls if w.x > x0]
-    xs += [min(p[0] for p in ob.points) for ob in fl.obstacles if min(p[0] for p in ob.points) > x0]
-    slope0 = None
-    for (xa, za), (xb, zb) in zip(fl.bed[:-1], fl.bed[1:]):
-        if xb <= x0:
-            continue
-        slope = (zb - za) / (xb - xa)
-        if slope0 is None:
-            slope0 = slope
-        elif abs(slope - slope0) > 1e-9:
-            xs.append(xa)
-            break
-    return min(xs)
-
-
 def _cmd_paddle_response(args) -> int:
-    import math
-    import numpy as np
-    from .analysis import paddle_response
-    from .case import bed_height
-    from .output import RunFile
+    from .wavemaker import run_paddle_response
     run = _existing_run(args.run)
-    with RunFile(run) as rf:
-        case = rf.case()
-        if case.paddle.type != "piston":
-            raise InputError("the paddle response needs a piston run", str(run), key="paddle.type")
-        p = rf.series("paddle")
-    pa, dt = case.paddle, case.time.probe_interval
-    depth = case.water.still_water_depth - bed_height(case.flume.bed, pa.x)
-    offsets = np.asarray(pa.gauge_distances(case.particles.dp))   # a strip: its mean
-    offset = float(offsets[0])
-    f0 = 1.0 / (case.wave.tp if case.wave.type == "irregular" else case.wave.period)
-    band = args.band or (0.5 * f0, 1.5 * f0)
-    t, eta = np.asarray(p["time"]), np.asarray(p["eta_measured"])
-    ok = np.isfinite(eta)
-    if ok.sum() < 16:
-        raise InputError("the paddle's gauge has no readings", str(run))
-    # the first reflection back at the gauge, from the nearest of the bed's first change of slope,
-    # a wall, an obstacle and the end, at the long-wave speed (the fastest)
-    back = (2.0 * (_first_reflector(case) - pa.x) - offset) / math.sqrt(case.physics.g * depth)
-    window = tuple(args.window) if args.window else (0.0, min(back, float(t[-1])))
-    tu = dt * np.arange(int(math.floor(min(window[1], t[-1]) / dt)) + 1)
-    try:
-        r = paddle_response(np.interp(tu, t, p["x"]), np.interp(tu, t[ok], eta[ok]), dt, depth, offsets,
-                            band, args.bands, window, g=case.physics.g)
-    except ValueError as e:
-        raise InputError(str(e), str(run)) from None
-    where = f"{offset:g} m" if pa.gauge_count == 1 else f"mean of {pa.gauge_count} from {offset:g} to {offsets[-1]:g} m"
-    print(f"# the paddle's wave at its gauge ({where}) against linear theory (Biesel + near field), "
+    pr = run_paddle_response(run, args.band, args.bands, tuple(args.window) if args.window else None)
+    r = pr.response
+    print(f"# the paddle's wave at its gauge ({pr.where}) against linear theory (Biesel + near field), "
           f"{r.window[0]:g}-{r.window[1]:g} s of {run}")
     print(f"# {'f (Hz)':>8} {'gain':>7} {'phase':>7} {'coherence':>9}")
     for (f, gain, ph), c in zip(r.rows(), r.coherence):
@@ -442,15 +453,22 @@ def _cmd_paddle_response(args) -> int:
 
 def _cmd_export_vtk(args) -> int:
     from .vtk_export import export_vtk
-    files, pvd = export_vtk(args.run, args.dir, prefix=args.prefix, every=args.every,
-                            binary=not args.ascii)
+    run = _existing_run(args.run)
+    out = _writer_directory(args, "dir", (".vtu", ".pvd"))
+    files, pvd = export_vtk(run, out, prefix=args.prefix, every=args.every, binary=not args.ascii)
     print(f"{pvd} ({len(files)} snapshot file(s))")
     return EXIT_OK
 
 
 def _cmd_animate(args) -> int:
     from .animate import animate
-    print(animate(args.run, args.out, field=args.field, fps=args.fps, every=args.every, dpi=args.dpi))
+    run = _existing_run(args.run)
+    out = _output_location(args, "file")
+    if out.exists() and not args.overwrite:
+        raise InputError("exists (use --overwrite to replace it)", str(out))
+    if out.is_dir():
+        raise InputError("is a directory: give a .gif or .mp4 file", str(out))
+    print(animate(run, out, field=args.field, fps=args.fps, every=args.every, dpi=args.dpi))
     return EXIT_OK
 
 
@@ -506,14 +524,77 @@ HANDLERS = {"run": _cmd_run, "export-csv": _cmd_export_csv, "convert": _cmd_conv
             "export-vtk": _cmd_export_vtk, "animate": _cmd_animate, "sweep": _cmd_sweep}
 
 
+def _busy_now(cores: int, seconds: float = 0.05) -> float | None:
+    """Cores busy now (Linux /proc/stat over `seconds`; this process sleeps meanwhile), None
+    where it cannot be read.  The load average lags by a minute: a run started just after
+    another ended would find the machine busy."""
+    import time
+
+    def sample():
+        with open("/proc/stat") as fh:
+            v = [float(x) for x in fh.readline().split()[1:]]
+        return sum(v), v[3] + (v[4] if len(v) > 4 else 0.0)       # total, idle + iowait
+    try:
+        t0, i0 = sample()
+        time.sleep(seconds)
+        t1, i1 = sample()
+    except (OSError, ValueError, IndexError):
+        return None
+    return cores * (1.0 - (i1 - i0) / (t1 - t0)) if t1 > t0 else None
+
+
+def _free_cores() -> tuple[float, float, int] | None:
+    """(free cores, busy cores, cores): busy now where /proc/stat tells, else by the 1-minute
+    load average; None where neither does."""
+    cores = os.cpu_count() or 1
+    busy = _busy_now(cores)
+    if busy is None:
+        try:
+            busy = os.getloadavg()[0]
+        except OSError:
+            return None
+    return cores - busy, busy, cores
+
+
+def _thread_policy(threads: int | None = None) -> None:
+    """OpenMP threads that sleep while they wait (OMP_WAIT_POLICY=passive) when the load at
+    the start leaves fewer free cores than threads, unless the user chose a policy.  On a
+    busy core, threads that spin for their partners collapse a run (breakwater, dp = 0.01 m,
+    2 threads beside a busy loop on one of 2 cores: 0.84 us per particle-step spinning, 0.37
+    sleeping); on free cores spinning is faster (0.24 against 0.29), so it stays OpenMP's
+    default there.  Read by the OpenMP runtime when the core is loaded, after this."""
+    if "OMP_WAIT_POLICY" in os.environ:
+        return
+    n = threads or int(os.environ.get("OMP_NUM_THREADS", "0") or 0) or (os.cpu_count() or 1)
+    if n < 2:
+        return
+    free = _free_cores()
+    if free is not None and n > max(free[0], 0.0) + 0.5:
+        os.environ["OMP_WAIT_POLICY"] = "passive"
+
+
+def warn_if_busy(threads: int) -> None:
+    """One line when the machine's load leaves fewer free cores than the run's threads."""
+    free = _free_cores()
+    if free is None:
+        return
+    free, load, cores = free
+    if threads > max(free, 0.0) + 0.5:
+        log.warning("the machine is busy (%.1f of %d cores in use): %d threads may be slower than %d "
+                    "(--threads sets the count; they sleep while they wait unless OMP_WAIT_POLICY is set)",
+                    load, cores, threads, max(1, int(free + 0.5)))
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)
-        if args.verbose:
+        if getattr(args, "verbose", False):
             logging.getLogger().setLevel(logging.DEBUG)
+        threads = getattr(args, "threads", None)
+        _thread_policy(threads if isinstance(threads, int) else None)
         if args.command is None:
             parser.print_help()
             return EXIT_INPUT

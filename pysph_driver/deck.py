@@ -57,8 +57,8 @@ import numpy as np
 from .errors import InputError
 
 __all__ = [
-    "Beach", "Box", "Deck", "Drop", "FloatingBody", "Frequency", "Gate", "InitialParticle",
-    "Obstacle", "Region", "SlidingWedge", "SolitaryWave", "Wall", "Wavemaker",
+    "Beach", "Box", "Deck", "Drop", "FloatingBody", "Frequency", "DeckGate", "InitialParticle",
+    "Obstacle", "Region", "SlidingWedge", "SolitaryWave", "DeckWall", "Wavemaker",
     "looks_like_deck", "read_deck", "read_deck_text", "read_motion_file",
 ]
 
@@ -95,7 +95,7 @@ class Region:
 
 
 @dataclass
-class Wall:
+class DeckWall:
     """A vertical wall inside the BOX: x position and height (generator reads Xwall, Zwall
     on two lines)."""
     x: float
@@ -179,7 +179,7 @@ class Wavemaker:
 
 
 @dataclass
-class Gate:
+class DeckGate:
     """A moving gate: x position, z range, velocity (vx, vz), start time."""
     x: float
     z_range: tuple[float, float]
@@ -259,10 +259,10 @@ class Box:
     dz: float
     floor_angle_deg: float
     periodic: tuple[int, int, int]
-    walls: list[Wall] = field(default_factory=list)
+    walls: list[DeckWall] = field(default_factory=list)
     obstacles: list[Obstacle] = field(default_factory=list)
     wavemakers: list[Wavemaker] = field(default_factory=list)
-    gates: list[Gate] = field(default_factory=list)
+    gates: list[DeckGate] = field(default_factory=list)
     floating_bodies: list[FloatingBody] = field(default_factory=list)
     initial_condition: int = 2
     correct_pressure: int | None = None
@@ -289,7 +289,7 @@ class Beach:
     wavemaker_no_left_wall: int
     obstacles: list[Obstacle] = field(default_factory=list)
     wavemakers: list[Wavemaker] = field(default_factory=list)
-    gates: list[Gate] = field(default_factory=list)
+    gates: list[DeckGate] = field(default_factory=list)
     sliding_wedge: SlidingWedge | None = None
     floating_bodies: list[FloatingBody] = field(default_factory=list)
     water_flat: Region | None = None
@@ -823,8 +823,8 @@ def _read_wavemaker(r: _Reader, c: _Checker, n: int, lx: float, lz: float, dx: f
 
 
 def _read_gates(r: _Reader, c: _Checker, lx: float, lz: float, dx: float, dz: float,
-                where: str) -> tuple[list[Gate], int]:
-    gates: list[Gate] = []
+                where: str) -> tuple[list[DeckGate], int]:
+    gates: list[DeckGate] = []
     first, flag = r.flag(f"'add gate inside the {where}' flag")
     while flag == 1:
         name = f"gate {len(gates) + 1}"
@@ -837,7 +837,7 @@ def _read_gates(r: _Reader, c: _Checker, lx: float, lz: float, dx: float, dz: fl
         L["velocity"], (vx, vz) = r.reals(f"velocity (Vx, Vz) of {name}", 2)
         L["start_time"], t0 = r.real(f"start time of {name}")
         c.non_negative(t0, L["start_time"], f"start time of {name}")
-        gates.append(Gate(x, (z0, z1), (vx, vz), t0, lines=L))
+        gates.append(DeckGate(x, (z0, z1), (vx, vz), t0, lines=L))
         _, flag = r.flag(f"'add another gate' flag after {name}")
     return gates, first
 
@@ -932,7 +932,7 @@ def _read_box(r: _Reader, c: _Checker, boundary: int, base_dir: Path) -> Box:
         c.inside(x, x, lx, dx, wl["x"], f"X position of {name}", "x")
         wl["height"], zw = r.real(f"height of {name}")
         c.positive(zw, wl["height"], f"height of {name}")
-        box.walls.append(Wall(x, zw, lines=wl))
+        box.walls.append(DeckWall(x, zw, lines=wl))
         _, flag = r.flag(f"'add another wall' flag after {name}")
 
     box.obstacles, L["obstacles"] = _read_obstacles(r, c, boundary, lx, lz, dx, dz, "box")
@@ -1175,7 +1175,7 @@ def read_deck(path: str | Path) -> Deck:
     try:
         data = p.read_bytes()
     except OSError as exc:
-        raise InputError(f"cannot read the deck: {exc.strerror or exc}", source=str(path))
+        raise InputError(f"cannot read the deck: {exc.strerror or exc}", source=str(path)) from None
     return read_deck_text(_decode(data), str(path), base_dir=p.parent, path=p)
 
 
@@ -1194,7 +1194,7 @@ def read_motion_file(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarr
         text = _decode(p.read_bytes())
     except OSError as exc:
         raise InputError(f"cannot read the paddle motion file: {exc.strerror or exc}",
-                         source=src)
+                         source=src) from None
     rows: list[tuple[float, float, float]] = []
     prev_line = 0
     for number, line in enumerate(_split_lines(text), 1):

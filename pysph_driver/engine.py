@@ -8,6 +8,7 @@ index in the original (generated) order.
 """
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import time as _time
@@ -15,20 +16,46 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import options
 from .case import Case
 from .errors import EngineError, InstabilityError
 from .geometry import ParticleSet
 
 log = logging.getLogger(__name__)
 
-KERNEL_CODES = {"gaussian": 1, "quadratic": 2, "cubic": 3, "wendland": 5}
-VISC_CODES = {"artificial": 1, "laminar": 2, "laminar_sps": 3}
-BC_CODES = {"repulsive": 1, "dynamic": 2, "extrapolated": 3, "mdbc": 4}
-DIFFUSION_CODES = {"none": 0, "molteni": 1, "fourtakas": 2}
-SLIP_CODES = {"free_slip": 0, "no_slip": 1, "wall_velocity": 2}
-WALL_PRESSURE_CODES = {"gradient": 0, "hydrostatic": 1}
-FILTER_CODES = {"none": 0, "shepard": 1, "mls": 2}
-SCHEME_CODES = {"predictor_corrector": 1, "verlet": 2, "symplectic": 3, "leapfrog": 4}
+# The core's configuration (sph_state's sph_config) from the case: each entry the cfg field
+# and the case key it takes, or a function of the case; options (pysph_driver.options) go
+# in by their codes.  Filter zones and group pivots are set by calls of their own.
+CONFIG = (
+    ("kernel", "physics.kernel"), ("viscosity", "physics.viscosity"), ("boundary", "physics.boundary"),
+    ("scheme", "time.scheme"), ("filter", "physics.density_filter"), ("filter_every", "physics.filter_every"),
+    ("diffusion", "physics.density_diffusion"), ("pair_precision", "physics.precision"),
+    ("delta", "physics.delta"), ("verlet_every", "time.verlet_every"), ("dbc_every", "physics.dbc_every"),
+    ("dbc_clamp", "physics.dbc_clamp"), ("wall_slip", "physics.wall_slip"),
+    ("wall_pressure", "physics.wall_pressure"), ("wall_relaxation", "physics.wall_relaxation"),
+    ("g", "physics.g"), ("rho_ref", "physics.rho0"), ("gamma", "physics.gamma"),
+    ("c0", lambda c: c.c0), ("b", lambda c: c.tait_b), ("h", lambda c: c.h), ("dp_fluid", "particles.dp"),
+    ("alpha", "physics.alpha"), ("nu", "physics.nu"), ("cs_sps", "physics.sps_cs"), ("ci_sps", "physics.sps_ci"),
+    # SPHysics' SPS filter width: sqrt(dx^2 + dz^2) / 2
+    ("sps_delta", lambda c: c.particles.dp / math.sqrt(2.0)),
+    ("eps_xsph", "physics.xsph_epsilon"), ("gradient_correction", "physics.gradient_correction"),
+    ("wall_viscosity", "physics.wall_viscosity"), ("h_swl", lambda c: c.h_swl), ("cfl", "time.cfl"),
+    ("variable_dt", "time.variable_dt"), ("dt_fixed", "time.dt_initial"), ("dt_max", "time.dt_max"),
+    ("rho_low", lambda c: c.checks.density_bounds[0]), ("rho_high", lambda c: c.checks.density_bounds[1]),
+    ("escape_policy", "checks.on_escape"),
+)
+
+
+def config_value(case: Case, source):
+    """The value of one CONFIG entry for a case: the key's value (an option's code), or the
+    function's."""
+    if callable(source):
+        return source(case)
+    section, key = source.split(".")
+    value = getattr(getattr(case, section), key)
+    if source in options.CODES:
+        return options.code(source, value)
+    return bool(value) if isinstance(value, bool) else value
 
 
 def _core():
@@ -37,6 +64,18 @@ def _core():
     except ImportError as exc:  # pragma: no cover - only without a build
         raise EngineError(f"the Fortran core is not built ({exc}); install the package with pip") from None
     return flumecore
+
+
+@functools.lru_cache(maxsize=1)
+def particle_fields() -> tuple[str, ...]:
+    """The names of the core's particle arrays, in the order of its table of fields
+    (fortran/sph_fields.fypp): every one is a numpy view ``Engine.ps.NAME``."""
+    api = _core().flume_api
+    names = []
+    for k in range(1, int(api.api_field_count()) + 1):
+        name = api.api_field_name(k)
+        names.append((name.decode() if isinstance(name, bytes) else str(name)).strip())
+    return tuple(names)
 
 
 @dataclass
@@ -49,10 +88,25 @@ class StepStats:
     dropped: int
 
 
+# the numpy views an Engine caches, by attribute: the core's field of each
+VIEWS = {"x": "x", "z": "z", "u": "u", "w": "w", "rho": "rho", "p": "p", "mass": "mass", "kind": "kind",
+         "group": "group", "ids": "id", "fx_particle": "fx", "fz_particle": "fz"}
+
+
 class Engine:
-    """Owns the Fortran state for one run."""
+    """Owns the Fortran state for one run.
+
+    The core holds one particle set per process: a new Engine releases the arrays of the one
+    before it, whose views (``x``, ``rho``, ``ps``, ...) and calls then raise EngineError
+    instead of reading released memory (arrays taken from it before stay numpy views of
+    that memory: do not keep them past the Engine)."""
+
+    _generation = 0          # the live Engine's number
 
     def __init__(self, case: Case, particles: ParticleSet, threads: int | None = None):
+        Engine._generation += 1
+        self._gen = Engine._generation
+        self._views: dict[str, np.ndarray] = {}
         self.case = case
         self.particles = particles
         fc = _core()
@@ -74,6 +128,17 @@ class Engine:
         self.wall_seconds = 0.0
 
     # -- set-up -------------------------------------------------------------------------
+    def _require_live(self) -> None:
+        if self._gen != Engine._generation:
+            raise EngineError("this Engine's particle arrays were released when a newer Engine was "
+                              "created (the core holds one particle set per process)")
+
+    @property
+    def ps(self):
+        """The core's particle set (f90wrap): every field of fortran/sph_fields.fypp."""
+        self._require_live()
+        return self._ps
+
     def _check(self, status: int, what: str) -> None:
         if status != 0:
             msg = self._api.api_last_error()
@@ -85,49 +150,13 @@ class Engine:
             raise EngineError(f"{what}: {msg}")
 
     def _configure(self) -> None:
-        c, ph, tm = self.case, self.case.physics, self.case.time
+        c, ph = self.case, self.case.physics
         cfg = self._state.cfg
-        cfg.kernel = KERNEL_CODES[ph.kernel]
-        cfg.viscosity = VISC_CODES[ph.viscosity]
-        cfg.boundary = BC_CODES[ph.boundary]
-        cfg.scheme = SCHEME_CODES[tm.scheme]
-        cfg.filter = FILTER_CODES[ph.density_filter]
-        cfg.filter_every = ph.filter_every
+        for name, source in CONFIG:
+            setattr(cfg, name, config_value(c, source))
         cfg.n_filter_zones = 0
         for k, zone in enumerate(ph.filter_zones, start=1):
             self._check(self._api.api_set_zone(k, *map(float, zone)), "filter zone")
-        cfg.diffusion = DIFFUSION_CODES[ph.density_diffusion]
-        cfg.pair_precision = 1 if ph.precision == "mixed" else 0
-        cfg.delta = ph.delta
-        cfg.verlet_every = tm.verlet_every
-        cfg.dbc_every = ph.dbc_every
-        cfg.dbc_clamp = bool(ph.dbc_clamp)
-        cfg.wall_slip = SLIP_CODES[ph.wall_slip]
-        cfg.wall_pressure = WALL_PRESSURE_CODES[ph.wall_pressure]
-        cfg.wall_relaxation = ph.wall_relaxation
-        cfg.g = ph.g
-        cfg.rho_ref = ph.rho0
-        cfg.gamma = ph.gamma
-        cfg.c0 = c.c0
-        cfg.b = c.tait_b
-        cfg.h = c.h
-        cfg.dp_fluid = c.particles.dp
-        cfg.alpha = ph.alpha
-        cfg.nu = ph.nu
-        cfg.cs_sps = ph.sps_cs
-        cfg.ci_sps = ph.sps_ci
-        cfg.sps_delta = c.particles.dp / np.sqrt(2.0)   # SPHysics: sqrt(dx^2 + dz^2) / 2
-        cfg.eps_xsph = ph.xsph_epsilon
-        cfg.gradient_correction = bool(ph.gradient_correction)
-        cfg.wall_viscosity = ph.wall_viscosity
-        cfg.h_swl = c.h_swl
-        cfg.cfl = tm.cfl
-        cfg.variable_dt = bool(tm.variable_dt)
-        cfg.dt_fixed = tm.dt_initial
-        cfg.dt_max = tm.dt_max
-        cfg.rho_low, cfg.rho_high = c.checks.density_bounds
-        cfg.dt_floor = tm.dt_floor
-        cfg.escape_policy = 1 if c.checks.on_escape == "drop" else 0
         cfg.n_groups = 0
         for g in self.groups:
             self._check(self._api.api_set_pivot(g.index, float(g.pivot[0]), float(g.pivot[1])), "group")
@@ -138,20 +167,26 @@ class Engine:
         cfg = self._state.cfg
         cfg.xmin, cfg.xmax, cfg.zmin, cfg.zmax = map(float, p.domain)
         s = self._state.ps
-        self.ps = s
-        s.x[:] = p.x; s.z[:] = p.z; s.u[:] = p.u; s.w[:] = p.w
-        s.rho[:] = p.rho; s.mass[:] = p.mass
-        s.kind[:] = p.kind; s.group[:] = p.group
-        s.xref[:] = p.x; s.zref[:] = p.z
-        s.nx[:] = p.nx; s.nz[:] = p.nz; s.nxref[:] = p.nx; s.nzref[:] = p.nz
+        self._ps = s
+        s.x[:] = p.x
+        s.z[:] = p.z
+        s.u[:] = p.u
+        s.w[:] = p.w
+        s.rho[:] = p.rho
+        s.mass[:] = p.mass
+        s.kind[:] = p.kind
+        s.group[:] = p.group
+        s.xref[:] = p.x
+        s.zref[:] = p.z
+        s.nx[:] = p.nx
+        s.nz[:] = p.nz
+        s.nxref[:] = p.nx
+        s.nzref[:] = p.nz
         s.spacing[:] = p.spacing
         s.wall_depth[:] = p.wall_depth
         self._check(self._api.api_initialise(), "initialise")
         # cached numpy views (valid for the life of this allocation)
-        self.x, self.z, self.u, self.w = s.x, s.z, s.u, s.w
-        self.rho, self.p, self.mass = s.rho, s.p, s.mass
-        self.kind, self.group, self.ids = s.kind, s.group, s.id
-        self.fx_particle, self.fz_particle = s.fx, s.fz
+        self._views = {attr: getattr(s, field) for attr, field in VIEWS.items()}
 
     # -- stepping -------------------------------------------------------------------------
     def initial_dt(self) -> float:
@@ -170,6 +205,7 @@ class Engine:
 
     def step(self, dt: float) -> float:
         """Advance one step of length dt; returns the next dt allowed by the CFL conditions."""
+        self._require_live()
         self.step_number += 1
         t0 = _time.perf_counter()
         dt_next, status = self._api.api_step(self.step_number, float(dt), self.n_groups,
@@ -228,9 +264,6 @@ class Engine:
             self._api.api_volume_beyond(x.size, x, out)
         return out
 
-    def rates(self) -> None:
-        self._check(self._api.api_rates(), "rates")
-
     def filter_density(self) -> None:
         self._api.api_filter()
 
@@ -250,6 +283,29 @@ class Engine:
         return out
 
     # -- checkpoints ----------------------------------------------------------------------
+    def get_state(self) -> tuple[dict, dict[str, np.ndarray]]:
+        """Everything of the core a restart needs: (counters, time and step; arrays): every
+        particle field in the current, cell-sorted order ("ps_NAME") and the positions at the
+        last neighbour sort ("grid_xs", "grid_zs", "grid_ks"), so that a run continued from
+        it re-sorts at the same steps and goes on bitwise as the uninterrupted one."""
+        self._require_live()
+        arrays = {"ps_" + name: np.array(getattr(self._ps, name)) for name in particle_fields()}
+        arrays["grid_xs"], arrays["grid_zs"], arrays["grid_ks"] = self.sort_positions()
+        return {"engine": self.counters(), "time": self.time, "step": self.step_number}, arrays
+
+    def set_state(self, meta: dict, arrays: dict[str, np.ndarray], missing: dict[str, np.ndarray]) -> None:
+        """Put the core into a state of get_state; `missing`: the fields the arrays lack (of
+        a checkpoint written before the field existed), in the arrays' order."""
+        self._require_live()
+        for name in particle_fields():
+            getattr(self._ps, name)[:] = arrays["ps_" + name] if "ps_" + name in arrays else missing[name]
+        # counters first: rebuilding the grid counts as a sort, then the count is put back
+        self.set_counters(meta["engine"])
+        self.restore_sort_positions(arrays["grid_xs"], arrays["grid_zs"], arrays["grid_ks"],
+                                    meta["engine"]["sorts"])
+        self.time = float(meta["time"])
+        self.step_number = int(meta["step"])
+
     def sort_positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions and kinds of the particles at the last neighbour sort."""
         n = self.ps.n
@@ -281,16 +337,23 @@ class Engine:
     def snapshot(self, fields=("x", "z", "u", "w", "rho", "p", "kind")) -> dict[str, np.ndarray]:
         """Copies of the particle fields in the original particle order."""
         order = np.argsort(self.ids, kind="stable")
-        out = {}
-        for f in fields:
-            arr = {"x": self.x, "z": self.z, "u": self.u, "w": self.w, "rho": self.rho,
-                   "p": self.p, "kind": self.kind, "mass": self.mass, "id": self.ids,
-                   "group": self.group}[f]
-            out[f] = np.array(arr[order])
-        return out
+        return {f: np.array(getattr(self.ps, f)[order]) for f in fields}
 
     def restore(self, arrays: dict[str, np.ndarray]) -> None:
-        """Overwrite the state with arrays in original order (checkpoint restart)."""
+        """Overwrite particle fields with arrays in the original particle order (the inverse
+        of snapshot)."""
         order = np.argsort(self.ids, kind="stable")
         for name, values in arrays.items():
             getattr(self.ps, name)[order] = values
+
+
+def _view(attr: str):
+    def get(self):
+        if self._gen != Engine._generation:
+            self._require_live()
+        return self._views[attr]
+    return property(get, doc=f"numpy view of the core's particle field {VIEWS[attr]!r}")
+
+
+for _attr in VIEWS:
+    setattr(Engine, _attr, _view(_attr))

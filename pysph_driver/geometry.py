@@ -137,7 +137,9 @@ class _Builder:
             (x0, z0), (x1, z1) = pts[i], pts[i + 1]
             length = math.hypot(x1 - x0, z1 - z0)
             if length == 0.0:
-                seg_normals.append((0.0, 0.0)); seg_info.append((0, 0.0)); continue
+                seg_normals.append((0.0, 0.0))
+                seg_info.append((0, 0.0))
+                continue
             tx, tz = (x1 - x0) / length, (z1 - z0) / length
             nx, nz = -sign * tz, sign * tx          # left normal for fluid on the left
             m = max(1, int(round(length / self.s)))
@@ -303,7 +305,6 @@ def _dedupe(points: np.ndarray, existing: np.ndarray, tol: float) -> np.ndarray:
         return np.zeros(0, bool)
     keep = np.zeros(len(points), bool)
     d = _min_distance(points[:, 0], points[:, 1], existing[:, 0], existing[:, 1], tol) if len(existing) else np.full(len(points), 2 * tol)
-    kept: list[tuple[float, float]] = []
     key = {}
     for i, (x, z) in enumerate(points):
         if d[i] <= tol:
@@ -346,7 +347,7 @@ def _paddle_extent(case: Case) -> float:
 
 def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
     """Generate all particles of a case (validated beforehand by case.validate_case)."""
-    fl, wa, ph = case.flume, case.water, case.physics
+    fl, ph = case.flume, case.physics
     dp = case.particles.dp
     s = case.particles.boundary_spacing * dp
     dynamic = ph.boundary in LAYERED_WALLS
@@ -514,10 +515,14 @@ def _fluid_points(case: Case, bed, bnd, paddle_x: float):
             inside = ((px >= box[0] - tol) & (px <= box[1] + tol) &
                       (pz >= box[2] - tol) & (pz <= box[3] + tol))
             px, pz = px[inside], pz[inside]
-            xs.append(px); zs.append(pz)
-            lev.append(np.full(px.size, level)); vol.append(np.full(px.size, volume))
-    px = np.concatenate(xs); pz = np.concatenate(zs)
-    level = np.concatenate(lev); vol = np.concatenate(vol)
+            xs.append(px)
+            zs.append(pz)
+            lev.append(np.full(px.size, level))
+            vol.append(np.full(px.size, volume))
+    px = np.concatenate(xs)
+    pz = np.concatenate(zs)
+    level = np.concatenate(lev)
+    vol = np.concatenate(vol)
     # unique points (regions may overlap)
     key = np.round(np.stack([px, pz], 1) / (1e-6 * dp)).astype(np.int64)
     _, first = np.unique(key, axis=0, return_index=True)
@@ -526,9 +531,10 @@ def _fluid_points(case: Case, bed, bnd, paddle_x: float):
     # above the bed's face (on the bed line for mDBC walls, else half a boundary spacing in
     # front of it, where the first row stands a spacing from the line on a flat bed),
     # behind nothing solid
-    bed_x = np.array([p[0] for p in bed]); bed_z = np.array([p[1] for p in bed])
+    bed_x = np.array([p[0] for p in bed])
     face = bed if face_on_line else _offset_outline(bed, 0.5 * case.particles.boundary_spacing * dp)
-    face_x = np.array([p[0] for p in face]); face_z = np.array([p[1] for p in face])
+    face_x = np.array([p[0] for p in face])
+    face_z = np.array([p[1] for p in face])
     zface = np.interp(px, face_x, face_z)
     if wa.lattice == "sc":
         # each column as deep as the water above the face: on a slope the lattice's

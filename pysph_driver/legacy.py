@@ -17,14 +17,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .case import Case, Flume, Gate, Obstacle, Wall, case_from_dict, to_dict
+from . import options
+from .case import Case, case_from_dict
 from .deck import Deck, read_deck
 from .errors import InputError
 
-KERNEL = {1: "gaussian", 2: "quadratic", 3: "cubic", 5: "wendland"}
-VISC = {1: "artificial", 2: "laminar", 3: "laminar_sps"}
-FILTER = {0: "none", 1: "shepard", 2: "mls"}
-SCHEME = {1: "predictor_corrector", 2: "verlet", 3: "symplectic"}
+
+def _option(option: str, number: int) -> str:
+    """A deck's option number by its name: the core numbers the options a deck sets as
+    SPHysics does (pysph_driver.options); the numbers it does not run (Beeman time
+    stepping, kernel 4) are refused before the translation (refuse_unsupported)."""
+    name = options.name_of(option, number)
+    if name is None:
+        raise InputError(f"{option} {number} has no counterpart here")
+    return name
 
 
 def _nint(v: float) -> int:
@@ -125,13 +131,13 @@ def deck_to_dict(deck: Deck) -> dict:
             paddle = {"type": "prescribed", **common, "motion_file": str(wm.motion_file)}
         del strokes
     ph = {
-        "kernel": KERNEL[deck.kernel],
-        "viscosity": VISC[deck.viscosity_kind],
-        "boundary": "repulsive" if deck.boundary == 1 else "dynamic",
+        "kernel": _option("physics.kernel", deck.kernel),
+        "viscosity": _option("physics.viscosity", deck.viscosity_kind),
+        "boundary": _option("physics.boundary", deck.boundary),
         "sound_speed_coefficient": deck.coefficient,
         "h_swl": deck.h_swl,
         "xsph_epsilon": 0.5,                     # SPHysics: fixed in the generator
-        "density_filter": FILTER[deck.density_filter],
+        "density_filter": _option("physics.density_filter", deck.density_filter),
         "gradient_correction": False,            # SPHysics has no such correction
         "boundary_hydrostatic": hydro,
     }
@@ -147,7 +153,7 @@ def deck_to_dict(deck: Deck) -> dict:
         ph["wall_viscosity"] = deck.wall_viscosity or 0.0
     else:
         ph["dbc_every"] = deck.dbc_every or 1
-    tm = {"t_end": deck.tmax, "scheme": SCHEME[deck.time_stepping], "cfl": deck.cfl,
+    tm = {"t_end": deck.tmax, "scheme": _option("time.scheme", deck.time_stepping), "cfl": deck.cfl,
           "dt_initial": deck.dt0, "variable_dt": bool(deck.variable_dt),
           "snapshot_interval": deck.out_interval, "probe_interval": min(deck.out_interval, 0.01)}
     if deck.verlet_every:

@@ -13,7 +13,8 @@ HDF5 layout::
     /pressure/time (nt)  /pressure/points (np, 2)  /pressure/p (np, nt)
     /overtopping/time (nt)  /overtopping/x, z_crest (no)
     /overtopping/discharge, volume, volume_beyond (no, nt)   m^2/s, m^2, m^2
-    /monitors/time (nt)  /monitors/inside_solids, fluid_volume (nt)   particles, m^2
+    /monitors/time (nt)  /monitors/inside_solids, fluid_volume, mean_level, paddle_drift (nt)
+                            particles, m^2, m, m
     /run/                   attrs: status, message, steps, wall_time, dropped, inside_solids_max ...
 
 Time series are appended and the file is flushed at every snapshot, so a run that is
@@ -24,13 +25,14 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import re
 from pathlib import Path
 
 import numpy as np
 
 from .case import Case, to_dict, to_toml
 from .errors import InputError
-from .probes import FORCE_FIELDS, MONITOR_FIELDS, MONITOR_UNITS, PADDLE_FIELDS, Probes, Series
+from .probes import FORCE_FIELDS, MONITOR_FIELDS, MONITOR_UNITS, PADDLE_FIELDS, ProbeSampler
 from .provenance import code_version, cpu_model
 
 log = logging.getLogger(__name__)
@@ -77,6 +79,86 @@ def _fortran_e_bytes(v: np.ndarray) -> np.ndarray:
     return out
 
 
+# the units of every dataset of run.h5 (its "units" attribute), by name within its group
+UNITS = {"time": "s", "x": "m", "z": "m", "u": "m/s", "w": "m/s", "rho": "kg/m^3", "p": "Pa", "mass": "kg/m",
+         "kind": "0 fluid, 1 fixed boundary, 2 moving boundary, -1 inactive", "id": "index",
+         "index": "particle index (0-based, the generated order)", "eta": "m", "u_target": "m/s",
+         "eta_target": "m", "eta_measured": "m", "eta_reflected": "m", "points": "m", "z_crest": "m",
+         "group": "boundary group"}
+PADDLE_UNITS = {"x": "m (displacement from rest)"}
+
+
+def _set_units(group, overrides: dict | None = None) -> None:
+    """The units attribute of every dataset of an HDF5 group that lacks one."""
+    for name, ds in group.items():
+        if hasattr(ds, "shape") and "units" not in ds.attrs:
+            unit = (overrides or {}).get(name, UNITS.get(name))
+            if unit is not None:
+                ds.attrs["units"] = unit
+
+
+# what the flume writes into a run directory: its files, and the folders its own commands
+# fill with figures and tables (analyse --figures, export-csv, export-vtk, animate)
+RUN_FILES = re.compile(r"^(run\.h5|case\.toml|checkpoint\.npz(\.tmp)?|run\.lock|IPART|EPART|DT|PART_\d{4})$")
+LOCK_NAME = "run.lock"
+
+
+class RunLock:
+    """An exclusive lock on a run directory (DIR/run.lock, flock): one run writes into a
+    directory at a time.  Held until released or the process ends (the system drops it
+    then, so a killed run leaves no stale lock)."""
+
+    def __init__(self, out_dir: Path):
+        import fcntl
+        import os
+        self.path = Path(out_dir) / LOCK_NAME
+        self._fh = open(self.path, "a+")
+        try:
+            fcntl.flock(self._fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._fh.seek(0)
+            who = self._fh.read().strip()
+            self._fh.close()
+            raise InputError(f"another run is writing into this directory{f' (process {who})' if who else ''}",
+                             str(out_dir)) from None
+        self._fh.seek(0)
+        self._fh.truncate()
+        self._fh.write(f"{os.getpid()}\n")
+        self._fh.flush()
+
+    def release(self) -> None:
+        if not self._fh.closed:
+            self._fh.close()
+
+
+def check_unlocked(out_dir: Path) -> None:
+    """InputError if a run is writing into out_dir now."""
+    if (Path(out_dir) / LOCK_NAME).exists():
+        RunLock(out_dir).release()
+PRODUCT_SUFFIXES = {".png", ".csv", ".gif", ".mp4", ".vtu", ".vtk", ".pvd"}
+
+
+def foreign_entries(out_dir: Path) -> list[str]:
+    """What in out_dir the flume did not write (empty: a run directory of the flume's own,
+    which --overwrite may replace).  A run directory holds run.h5 or case.toml; besides its
+    files it may hold folders of figures and tables the flume's commands wrote."""
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        return [out_dir.name]
+    entries = sorted(out_dir.iterdir())
+    if not any(p.name in ("run.h5", "case.toml") for p in entries):
+        return [p.name for p in entries] or []
+    foreign = []
+    for p in entries:
+        if p.is_file() and RUN_FILES.match(p.name):
+            continue
+        if p.is_dir() and not p.is_symlink() and all(
+                f.is_file() and f.suffix.lower() in PRODUCT_SUFFIXES for f in p.rglob("*") if not f.is_dir()):
+            continue
+        foreign.append(p.name)
+    return foreign
+
+
 def write_part_file(path: Path, snap: dict[str, np.ndarray]) -> None:
     """SPHysics PART/IPART/EPART: one particle a line, boundary particles first,
     7 columns E16.8: x z u w rho p mass."""
@@ -113,10 +195,11 @@ def read_part_file(path: Path) -> np.ndarray:
 class RunWriter:
     """Writes run.h5 (and the legacy files) for one run directory."""
 
-    def __init__(self, out_dir: Path, case: Case, engine, probes: Probes, legacy: bool = False,
+    def __init__(self, out_dir: Path, case: Case, engine, probes: ProbeSampler, legacy: bool = False,
                  resume: bool = False, extra_attrs: dict | None = None):
         import h5py
         self.dir = Path(out_dir)
+        self.lock = RunLock(self.dir)          # before anything in it is touched
         self.case = case
         self.engine = engine
         self.probes = probes
@@ -147,6 +230,7 @@ class RunWriter:
             # particle masses once (original particle order, like the snapshots): energies
             # and the SPHysics comparison need them, snapshots need not repeat them
             self.h5.create_dataset("particles/mass", data=engine.snapshot(("mass",))["mass"])
+            self.h5["particles/mass"].attrs["units"] = "kg/m (per unit width, the generated order)"
             self._create_series()
             if legacy:
                 self._dt_file = open(self.dir / "DT", "w")
@@ -201,6 +285,8 @@ class RunWriter:
             g.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
             g.create_dataset("eta", shape=(ng, 0), maxshape=(ng, None), dtype="f8", chunks=(ng, 1024))
             g.attrs["zero"] = p.gauge_zero
+            g["eta"].attrs["units"] = "m (from the still-water level, or the level at t = 0: attribute zero)"
+            _set_units(g)
         if p.paddle is not None:
             g = h.create_group("paddle")
             for k in ("time",) + PADDLE_FIELDS:
@@ -212,6 +298,7 @@ class RunWriter:
             g.attrs["gauge_spacing"] = self.case.paddle.strip_spacing(self.case.particles.dp)
             g.attrs["zero"] = p.paddle_zero
             g.attrs["control"] = self.case.paddle.control
+            _set_units(g, PADDLE_UNITS)
         nf = len(p.force_names)
         if nf:
             g = h.create_group("force")
@@ -222,12 +309,14 @@ class RunWriter:
                 g[k].attrs["units"] = "N/m"
             g["fx_mean"].attrs["method"] = "time mean of fx over the steps since the previous sample"
             g["fx_max"].attrs["method"] = "largest fx of the steps since the previous sample"
+            _set_units(g)
         npp = len(p.pressure_points)
         if npp:
             g = h.create_group("pressure")
             g.create_dataset("points", data=p.pressure_points)
             g.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
             g.create_dataset("p", shape=(npp, 0), maxshape=(npp, None), dtype="f8", chunks=(npp, 1024))
+            _set_units(g)
         no = p.overtopping_x.size
         if no:
             g = h.create_group("overtopping")
@@ -240,6 +329,7 @@ class RunWriter:
             g["volume"].attrs["units"] = "m^2"
             g["volume"].attrs["method"] = "time integral of the discharge (trapezoid rule, every step)"
             g["volume_beyond"].attrs["units"] = "m^2"
+            _set_units(g)
             g["volume_beyond"].attrs["method"] = "fluid volume beyond x minus that at t = 0 (particle bookkeeping)"
         g = h.create_group("monitors")
         g.attrs["inside_solids"] = ("fluid particles beyond the bed, the end walls or a piston's face by more "
@@ -320,6 +410,7 @@ class RunWriter:
             g.create_dataset(f, data=data, compression="gzip", compression_opts=1, shuffle=True)
         if win:
             g.create_dataset("index", data=np.flatnonzero(keep).astype(np.int32), compression="gzip")
+        _set_units(g)
         if self.legacy:
             name = "IPART" if self.n_snap == 0 else f"PART_{self.n_snap:04d}"
             write_part_file(self.dir / name, snap)
@@ -351,6 +442,7 @@ class RunWriter:
             self.h5.close()
         except Exception:  # noqa: BLE001 - closing an already broken file
             pass
+        self.lock.release()
 
 
 # ---------------------------------------------------------------------------------------
@@ -417,8 +509,23 @@ class RunFile:
         self.h5.close()
 
 
+# the paddle CSV columns: name and unit
+PADDLE_CSV = {"x": "x_m", "u": "u_m_per_s", "u_target": "u_target_m_per_s", "eta_target": "eta_target_m",
+              "eta_measured": "eta_measured_m", "eta_reflected": "eta_reflected_m"}
+
+
+def _num(v: float) -> str:
+    """One number format in every CSV file; a value not recorded is an empty cell."""
+    return f"{v:.6e}" if np.isfinite(v) else ""
+
+
 def export_csv(run_path: str | Path, out_dir: str | Path) -> list[Path]:
-    """Write gauges.csv, paddle.csv, force.csv, pressure.csv, overtopping.csv next to each other."""
+    """Write gauges.csv, paddle.csv, force.csv, pressure.csv, overtopping.csv next to each other.
+
+    Every file's first column is time_s, the time of the step at which each sample was taken
+    (the first step at or after each multiple of time.probe_interval: the times are exact, not
+    a uniform grid); every other column's name ends with its unit; gauges are in the order of
+    x; every number is written as %.6e, time as %.6f; a value not recorded is an empty cell."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
@@ -428,19 +535,19 @@ def export_csv(run_path: str | Path, out_dir: str | Path) -> list[Path]:
             p = out_dir / "gauges.csv"
             with open(p, "w", newline="") as fh:
                 w = csv.writer(fh)
-                w.writerow(["time_s"] + [f"eta_x{xx:g}_m" for xx in x])
+                order = np.argsort(x, kind="stable")
+                w.writerow(["time_s"] + [f"eta_x{x[i]:g}_m" for i in order])
                 for k in range(t.size):
-                    w.writerow([f"{t[k]:.6f}"] + [f"{v:.6e}" for v in eta[:, k]])
+                    w.writerow([f"{t[k]:.6f}"] + [_num(eta[i, k]) for i in order])
             written.append(p)
         pad = rf.series("paddle")
         if pad:
             p = out_dir / "paddle.csv"
-            cols = ("time",) + PADDLE_FIELDS
             with open(p, "w", newline="") as fh:
                 w = csv.writer(fh)
-                w.writerow([c + ("_s" if c == "time" else "") for c in cols])
+                w.writerow(["time_s"] + [PADDLE_CSV[c] for c in PADDLE_FIELDS])
                 for k in range(pad["time"].size):
-                    w.writerow([f"{pad[c][k]:.6e}" for c in cols])
+                    w.writerow([f"{pad['time'][k]:.6f}"] + [_num(pad[c][k]) for c in PADDLE_FIELDS])
             written.append(p)
         frc = rf.series("force")
         if frc:
@@ -453,7 +560,7 @@ def export_csv(run_path: str | Path, out_dir: str | Path) -> list[Path]:
                 for k in range(frc["time"].size):
                     row = [f"{frc['time'][k]:.6f}"]
                     for j in range(len(names)):
-                        row += [f"{frc[f][j, k]:.6e}" for f in fields]
+                        row += [_num(frc[f][j, k]) for f in fields]
                     w.writerow(row)
             written.append(p)
         prs = rf.series("pressure")
@@ -463,7 +570,7 @@ def export_csv(run_path: str | Path, out_dir: str | Path) -> list[Path]:
                 w = csv.writer(fh)
                 w.writerow(["time_s"] + [f"p_x{a:g}_z{b:g}_Pa" for a, b in prs["points"]])
                 for k in range(prs["time"].size):
-                    w.writerow([f"{prs['time'][k]:.6f}"] + [f"{v:.6e}" for v in prs["p"][:, k]])
+                    w.writerow([f"{prs['time'][k]:.6f}"] + [_num(v) for v in prs["p"][:, k]])
             written.append(p)
         ovt = rf.series("overtopping")
         if ovt:
@@ -473,7 +580,7 @@ def export_csv(run_path: str | Path, out_dir: str | Path) -> list[Path]:
                 w = csv.writer(fh)
                 w.writerow(["time_s"] + [f"{c}_x{xx:g}_{u}" for c, u in cols for xx in ovt["x"]])
                 for k in range(ovt["time"].size):
-                    w.writerow([f"{ovt['time'][k]:.6f}"] + [f"{ovt[c][j, k]:.6e}" for c, _ in cols
+                    w.writerow([f"{ovt['time'][k]:.6f}"] + [_num(ovt[c][j, k]) for c, _ in cols
                                                              for j in range(len(ovt["x"]))])
             written.append(p)
     return written

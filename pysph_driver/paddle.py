@@ -18,7 +18,7 @@ Controllers provided:
 ``MultiFrequencyPiston``  SPHysics decks' piston with several frequencies blended by tanh.
 ``PrescribedMotion`` piston following a table (time, x, u), linear interpolation.
 ``Flap``             piston-flap hinged below the bed (SPHysics paddle type 2).
-``Gate``             a wall lifted with constant velocity from a start time.
+``GateMotion``        a wall lifted with constant velocity from a start time.
 """
 from __future__ import annotations
 
@@ -114,7 +114,8 @@ class _PistonBase:
         return {"x": self.x, "u": self.u, "rec": dict(self._rec)}
 
     def restore(self, state: dict) -> None:
-        self.x = float(state["x"]); self.u = float(state["u"])
+        self.x = float(state["x"])
+        self.u = float(state["u"])
         self._rec = dict(state.get("rec", {}))
 
 
@@ -209,6 +210,12 @@ class AbsorbingPiston(_PistonBase):
             return e0
         t1, e1 = self._hist[1]
         return e0 + (e1 - e0) * (ts - t0) / (t1 - t0)
+
+    def initial_record(self, t: float, eta_measured: float) -> None:
+        """The record of the start (before any step), without touching the absorber's state:
+        the target at t and what the gauge reads, nothing reflected yet."""
+        self._rec = {"u_target": float(self.wave.paddle_velocity(t)), "eta_target": self._target_at_gauges(t),
+                     "eta_measured": eta_measured, "eta_reflected": self.eta_reflected}
 
     def _shelf(self, t: float, eta_r: float) -> float:
         """The dispersive gain's filter H(s) = a + (1 - a) / (1 + s / w_p) (see
@@ -324,7 +331,7 @@ class Flap(_PistonBase):
 
 
 @dataclass
-class Gate:
+class GateMotion:
     """A gate moving with constant velocity (u, w) from start_time (SPHysics gates)."""
     group: str
     velocity: tuple[float, float]

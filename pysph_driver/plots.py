@@ -78,7 +78,7 @@ def _shade_window(ax, run) -> None:
 
 
 def running_mean(y: np.ndarray, n: int) -> np.ndarray:
-    from .report import running_mean as rm
+    from .analysis import running_mean as rm
     return rm(np.asarray(y, float), n)
 
 

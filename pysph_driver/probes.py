@@ -55,16 +55,23 @@ class Series:
 
 
 PADDLE_FIELDS = ("x", "u", "u_target", "eta_target", "eta_measured", "eta_reflected")
-MONITOR_FIELDS = ("inside_solids", "fluid_volume")
+# whether a long run is still physical: fluid particles inside a solid (by the structure's
+# geometry), the fluid's volume, its mean level along the flume (against the still-water
+# level; only the water the paddle displaces should move it) and the paddle's mean
+# displacement from its target motion over the last wave period (its drift)
+MONITOR_FIELDS = ("inside_solids", "fluid_volume", "mean_level", "paddle_drift")
 # per force group and sample: the force at the sample time, and over the steps since the
 # previous sample its time mean and its largest value, so that a record's peaks and means
 # do not depend on the probe interval (Didier & Neves's wall force has impact peaks of a
 # few hundredths of a second)
 FORCE_FIELDS = ("fx", "fz", "fx_mean", "fx_max")
-MONITOR_UNITS = {"inside_solids": "particles", "fluid_volume": "m^2"}
+# the [checks] key of each monitor's limit (checks.max_...)
+_LIMIT_KEYS = {"inside_solids": "inside_solids", "fluid_volume": "volume_change", "mean_level": "level_change",
+               "paddle_drift": "paddle_drift"}
+MONITOR_UNITS = {"inside_solids": "particles", "fluid_volume": "m^2", "mean_level": "m", "paddle_drift": "m"}
 
 
-class Probes:
+class ProbeSampler:
     """Samples the engine at a fixed interval."""
 
     def __init__(self, engine, case, controllers: dict, gauge_zero: dict | None = None):
@@ -110,9 +117,48 @@ class Probes:
             self.volume_beyond_0 = np.zeros(0)
         self.monitors = Series("monitors", len(MONITOR_FIELDS))
         self.inside_solids_max = 0
+        self.volume_0 = None                    # the fluid's volume at the first sample
+        self.extremes: dict[str, float] = {}    # the largest volume and level changes so far
+        self.breached: set[str] = set()
+        self.level_x = self._level_points(case)
+        wv = case.wave
+        self.drift_period = float(wv.tp if wv.type == "irregular" else wv.period) if case.paddle.type != "none" else 1.0
+        self._paddle_hist: list = []            # (t, x) over the last wave period
         self._solids = self._solid_lines(case)
         self.next_time = 0.0
         self.n_samples = 0
+
+    @staticmethod
+    def _level_points(case) -> np.ndarray:
+        """x every 0.25 m along the flume where the bed lies below the still water, 0.3 m
+        from the paddle and 0.1 m from the end (the mean level monitor)."""
+        from .case import bed_height
+        bed = np.asarray(case.flume.bed, float)
+        x0 = (case.paddle.x if case.paddle.type != "none" else bed[0, 0]) + 0.3
+        xs = np.arange(x0, bed[-1, 0] - 0.1, 0.25)
+        swl = case.water.still_water_depth
+        return np.array([x for x in xs if bed_height(case.flume.bed, float(x)) < swl - 2 * case.particles.dp])
+
+    def mean_level(self) -> float:
+        """Mean free-surface elevation over the flume (m, against the still-water level)."""
+        if not self.level_x.size:
+            return math.nan
+        lev = self.engine.free_surface(self.level_x)
+        ok = np.isfinite(lev)
+        return float(np.mean(lev[ok]) - self.still_level) if ok.any() else math.nan
+
+    def paddle_drift(self, t: float) -> float:
+        """The paddle's mean displacement from its target motion (Eq. 11) over the last wave
+        period (m): the drift of an absorbing paddle, zero for a paddle that follows its target."""
+        if self.paddle is None or not hasattr(self.paddle, "x"):
+            return math.nan
+        wave = getattr(self.paddle, "wave", None)
+        target = float(wave.paddle_position(t)) if wave is not None and hasattr(wave, "paddle_position") else 0.0
+        self._paddle_hist.append((t, float(self.paddle.x) - target))
+        full = t >= self.drift_period - 1e-9         # a whole period recorded
+        while self._paddle_hist and self._paddle_hist[0][0] < t - self.drift_period + 1e-9:
+            self._paddle_hist.pop(0)
+        return float(np.mean([x for _, x in self._paddle_hist])) if full else math.nan
 
     @staticmethod
     def _solid_lines(case) -> dict:
@@ -207,6 +253,12 @@ class Probes:
         if self.gauge_x.size:
             self.gauges.append(t, e.free_surface(self.gauge_x) - self.gauge_zero)
         if self.paddle is not None:
+            if self.n_samples == 0:
+                # the start's record: the stateless controllers observe, the absorbing one only
+                # records (its observe would start correcting)
+                start = getattr(self.paddle, "initial_record", None) or getattr(self.paddle, "observe", None)
+                if start is not None:
+                    start(t, self.paddle_eta())
             rec = self.paddle.record()
             self.paddle_series.append(t, [rec.get(k, math.nan) for k in PADDLE_FIELDS])
         if self.force_names:
@@ -226,9 +278,46 @@ class Probes:
             self.overtopping.append(t, np.concatenate([self.overtopping_q, self.overtopping_volume, beyond]))
         inside = self.inside_solids()
         self.inside_solids_max = max(self.inside_solids_max, inside)
-        self.monitors.append(t, [inside, self.fluid_volume()])
+        self.last_monitors = dict(zip(MONITOR_FIELDS, [inside, self.fluid_volume(), self.mean_level(),
+                                                       self.paddle_drift(t)]))
+        if self.volume_0 is None:
+            self.volume_0 = self.last_monitors["fluid_volume"]
+        self.monitors.append(t, list(self.last_monitors.values()))
+        m = self.last_monitors
+        for key, value in (("volume_change", abs(m["fluid_volume"] / self.volume_0 - 1.0) if self.volume_0 else 0.0),
+                           ("level_change", abs(m["mean_level"]))):
+            if math.isfinite(value):
+                self.extremes[key] = max(self.extremes.get(key, 0.0), value)
         self.n_samples += 1
         self.next_time = self.n_samples * self.case.time.probe_interval
+
+    def monitor_summary(self) -> str:
+        """One line on the monitors over the run so far."""
+        m = getattr(self, "last_monitors", {})
+        drift = m.get("paddle_drift", math.nan)
+        return (f"monitors: at most {self.inside_solids_max} fluid particles inside solids; fluid volume within "
+                f"{100 * self.extremes.get('volume_change', 0.0):.2f} %; mean level within "
+                f"{1000 * self.extremes.get('level_change', 0.0):.1f} mm of still water"
+                + (f"; the paddle's mean drift from its target over the last period {1000 * drift:+.1f} mm"
+                   if math.isfinite(drift) else ""))
+
+    def breaches(self) -> list[str]:
+        """The monitors beyond the limits of [checks] at the last sample, each named once."""
+        ck, m = self.case.checks, getattr(self, "last_monitors", None)
+        if m is None:
+            return []
+        found = []
+        vol = abs(m["fluid_volume"] / self.volume_0 - 1.0) if self.volume_0 else math.nan
+        for name, value, limit, text in (
+                ("inside_solids", m["inside_solids"], ck.max_inside_solids, "fluid particles inside a solid"),
+                ("fluid_volume", vol, ck.max_volume_change, "relative change of the fluid's volume"),
+                ("mean_level", abs(m["mean_level"]), ck.max_level_change, "change of the mean level (m)"),
+                ("paddle_drift", abs(m["paddle_drift"]), ck.max_paddle_drift, "mean paddle drift from its target (m)")):
+            if limit is None or name in self.breached or not (value > limit):
+                continue
+            self.breached.add(name)
+            found.append(f"monitor {name}: {text} {value:.4g} beyond checks.max_{_LIMIT_KEYS[name]} = {limit:g}")
+        return found
 
     def all_series(self) -> list[Series]:
         return [self.gauges, self.paddle_series, self.forces, self.pressure, self.overtopping, self.monitors]
@@ -238,6 +327,8 @@ class Probes:
                 "zero": self.zero_state(), "series": {s.name: s.state() for s in self.all_series()},
                 "force_stats": {"impulse": self.force_impulse.tolist(), "time": self.force_span,
                                 "max": self.force_max.tolist()},
+                "paddle_history": [list(h) for h in self._paddle_hist],
+                "volume_0": self.volume_0, "breached": sorted(self.breached), "extremes": dict(self.extremes),
                 "overtopping": {"q": self.overtopping_q.tolist(), "volume": self.overtopping_volume.tolist(),
                                 "beyond_0": self.volume_beyond_0.tolist()}}
 
@@ -252,6 +343,10 @@ class Probes:
         for s in self.all_series():
             if s.name in state["series"]:
                 s.restore(state["series"][s.name])
+        self._paddle_hist = [(float(a), float(b)) for a, b in state.get("paddle_history", [])]
+        self.volume_0 = state.get("volume_0")
+        self.breached = set(state.get("breached", []))
+        self.extremes = {k: float(v) for k, v in state.get("extremes", {}).items()}
         fs = state.get("force_stats")
         if fs is not None and self.force_names:
             self.force_impulse = np.asarray(fs["impulse"], float)

@@ -27,7 +27,7 @@ from .engine import Engine
 from .errors import InputError, InstabilityError
 from .geometry import FLUID, build_particles
 from .output import RunWriter
-from .probes import Probes
+from .probes import ProbeSampler
 
 log = logging.getLogger(__name__)
 
@@ -95,7 +95,7 @@ def make_controllers(case: Case, particles, motion=None) -> dict:
             else:
                 out["paddle"] = pad.PlainPiston(x_rest=pa.x, gauge_offset=offset, wave=wave, **strip)
     for gt in case.flume.gates:
-        out[gt.name] = pad.Gate(group=gt.name, velocity=tuple(gt.velocity), start_time=gt.start_time)
+        out[gt.name] = pad.GateMotion(group=gt.name, velocity=tuple(gt.velocity), start_time=gt.start_time)
     return out
 
 
@@ -122,7 +122,7 @@ class Run:
         self.engine = Engine(case, self.particles, threads=threads)
         self.controllers = make_controllers(case, self.particles, self.motion)
         self.group_index = {g.name: g.index for g in self.particles.groups}
-        self.probes = Probes(self.engine, case, self.controllers)
+        self.probes = ProbeSampler(self.engine, case, self.controllers)
         self.out_dir = None
         self.writer = None
         if out_dir is not None:
@@ -174,7 +174,8 @@ class Run:
         saved = stored_case(state["case_toml"], str(path))
         if case is not None:
             a, b = to_dict(case), to_dict(saved)
-            a["time"].pop("t_end"); b["time"].pop("t_end")
+            a["time"].pop("t_end")
+            b["time"].pop("t_end")
             if a != b:
                 diff = [f"{sec}.{k}" for sec in a if isinstance(a[sec], dict)
                         for k in a[sec] if a[sec].get(k) != b[sec].get(k)]
@@ -189,6 +190,9 @@ class Run:
             raise InputError("no run.h5 to continue in the output directory", str(out))
         run.attach_output(out, legacy=(out / "IPART").exists(), resume=True)
         run.writer.truncate(int(state["writer"]["n_snap"]), state["series_flushed"])
+        if str(state.get("code_version", "")).endswith("+modified"):
+            log.warning("restarting with uncommitted code changes (%s): the checkpoint cannot tell "
+                        "whether they are the ones it was written with", state["code_version"])
         return run
 
     def wall_time(self) -> float:
@@ -217,6 +221,10 @@ class Run:
     def _sample_and_write(self, t: float) -> None:
         if self.probes.due(t):
             self.probes.sample(t)
+            for msg in self.probes.breaches():
+                if self.case.checks.on_breach == "stop":
+                    raise InstabilityError(msg + " (checks.on_breach = \"stop\")")
+                log.warning("t = %.3f s: %s", t, msg)
         if t >= self.next_snapshot - 1e-12:
             if self.writer is not None:
                 self.writer.snapshot(t, self.dt)
@@ -340,4 +348,5 @@ class Run:
         if self.probes.inside_solids_max:
             log.warning("%d fluid particles at most were inside a solid (bed, end walls or paddle): "
                         "the walls leak (run.h5 /monitors)", self.probes.inside_solids_max)
+        log.info("%s", self.probes.monitor_summary())
         return RunResult(status, message, self.engine.step_number, self.engine.time, wall, self.out_dir)

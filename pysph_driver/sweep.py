@@ -205,6 +205,7 @@ def _same_case(run_dir: Path, case) -> bool:
     """Whether the completed run in run_dir was made from this case (compared after
     resolving both with the current case code, so new keys with defaults do not count)."""
     import h5py
+
     from .case import stored_case, to_dict
     try:
         with h5py.File(Path(run_dir) / "run.h5", "r") as fh:
@@ -232,7 +233,7 @@ def _run_point(case_path: str, overrides: list[str], run_dir: Path, threads: int
             row = summarise(run_dir)
             row.update(reused=True, message="completed earlier")
             return row
-        from .cli import load_any_case
+        from .inputs import load_any_case
         from .runner import Run
         case = load_any_case(case_path, overrides)
         run = Run(case, threads=threads)
@@ -290,14 +291,24 @@ def _cell(v, csv_style: bool) -> str:
     return str(v)
 
 
+def csv_name(col: str) -> str:
+    """A summary column's name in summary.csv, its unit at the end (the varied keys, the
+    reflection coefficients, status, steps, run and message as they are)."""
+    if col in ("time", "wall_time"):
+        return col + "_s"
+    if col.startswith(("H_", "F_")):
+        return col + ("_m" if col.startswith("H_") else "_N_per_m")
+    return col
+
+
 def write_summary(path: Path, keys: list[str], rows: list[dict]) -> Path:
     """DIR/summary.csv: one row per run (varied values first, then status and numbers;
-    empty cells where a value is not available)."""
+    empty cells where a value is not available; every column's unit ends its name)."""
     cols = _columns(keys, rows)
     tmp = path.with_suffix(".csv.tmp")
     with open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(cols)
+        w.writerow([c if c in keys else csv_name(c) for c in cols])
         for r in rows:
             w.writerow([_cell(r.get(c), True) for c in cols])
     os.replace(tmp, path)
@@ -363,7 +374,7 @@ def run_sweep(case_path: str | Path, varies: list[tuple[str, list[str]]],
     """Run (or resume) a sweep; see the module docstring.  ``varies``: [(key, [values])];
     ``overrides``: ``key=value`` strings applied to every run before the varied values.
     ``echo(text)`` is called with one progress line per finished run (default: log)."""
-    from .cli import load_any_case
+    from .inputs import load_any_case
     echo = echo or log.info
     case_path = Path(case_path).resolve()
     points = plan(varies, overrides)

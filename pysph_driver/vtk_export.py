@@ -91,8 +91,7 @@ def export_vtk(run_path: str | Path, out_dir: str | Path, prefix: str = "particl
     """Write ``DIR/PREFIX_NNNNN.vtu`` for every ``every``-th snapshot of a run and
     ``DIR/PREFIX.pvd``; returns (the .vtu paths, the .pvd path)."""
     meshio = _meshio()
-    from .output import RunFile
-    from .output import open_run
+    from .output import RunFile, open_run
     run_path = open_run(run_path)
     if every < 1:
         raise InputError(f"--every must be >= 1, got {every}", "command line")

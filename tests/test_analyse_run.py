@@ -8,10 +8,9 @@ import subprocess
 import sys
 
 import pytest
+from conftest import CASES, REPO, run_cli
 
 from pysph_driver import report
-
-from conftest import CASES, REPO, run_cli
 
 FIGURES = ["fig4_paddle_eta.png", "fig5_paddle_position.png", "fig6_fig7_gauges.png",
            "fig8_wall_force.png", "fig9_snapshots_pressure.png", "fig9_snapshots_velocity.png",
@@ -33,7 +32,7 @@ def runs(tmp_path_factory):
              "--set", "time.snapshot_interval=0.5", "--quiet"],
             cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         out[control] = d
-    for control, p in procs.items():
+    for p in procs.values():
         _, err = p.communicate(timeout=900)
         assert p.returncode == 0, err
     return out
@@ -73,7 +72,9 @@ def test_paddle_response_of_the_plain_piston(runs):
     2.6 s ramp, before the first reflection from 3.62 m is back) gives them; the printed row
     is a valid paddle.absorber_response."""
     import numpy as np
-    from pysph_driver import paddle as pad, waves
+
+    from pysph_driver import paddle as pad
+    from pysph_driver import waves
     from pysph_driver.case import case_from_text
     from pysph_driver.output import RunFile
     res = run_cli("paddle-response", str(runs["none"]), "--band", "0.7", "0.84", "--bands", "1")
@@ -107,6 +108,7 @@ def test_analyse_json_gives_the_tables_numbers(runs, tmp_path):
     table prints, the wall force's per-wave peaks taken over every step (at least the
     sampled ones, and from the record's step maxima)."""
     import json
+
     import h5py
     import numpy as np
     out = tmp_path / "a.json"

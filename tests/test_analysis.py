@@ -4,8 +4,7 @@ import logging
 import numpy as np
 import pytest
 
-from pysph_driver.analysis import (goda_suzuki, mansard_funke, per_wave_peaks,
-                                   reflection_at_paddle, zero_crossing)
+from pysph_driver.analysis import goda_suzuki, mansard_funke, per_wave_peaks, reflection_at_paddle, zero_crossing
 from pysph_driver.waves import IrregularWave, wavelength, wavenumber
 
 D, T, H = 0.266, 1.3, 0.10          # Didier & Neves (2012) regular wave
@@ -341,8 +340,9 @@ def test_calibration_gains_make_up_a_known_loss():
     # with a wall reflecting 30 % of it: the gains are 1/0.8 and 1/0.6 where the spectrum
     # holds energy, and the wave with them makes 1/0.8 (1/0.6) of the nominal amplitudes
     from dataclasses import replace
+
     from pysph_driver.analysis import calibration_gains
-    from pysph_driver.waves import IrregularWave, wavenumber
+    from pysph_driver.waves import IrregularWave
     d, T_R = 0.266, 19.5
     wave = IrregularWave(hs=0.08, tp=1.3, depth=d, seed=1, repeat_period=T_R)
     keep = np.where(wave.frequencies <= 1.0, 0.8, 0.6)

@@ -2,12 +2,10 @@
 traceback, and writes nothing."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
-import re
-
 import pytest
-
 from conftest import CASES, SPHYSICS_DECKS, run_cli, still_water_case
 
 
@@ -118,6 +116,7 @@ def test_second_order_warns_for_steep_waves(caplog, height, period, warned):
     # the two cases of docs/validation.md section 3, both at Ursell number 19: H/L = 0.053
     # (the correction removed about half of the free wave) and H/L = 0.026 (82-86 %)
     import logging
+
     from pysph_driver.case import case_from_text
     text = (CASES / "breakwater.toml").read_text().replace("ramp = 2.6", "ramp = 2.6\nsecond_order = true")
     text = text.replace("height = 0.10", f"height = {height}").replace("period = 1.3", f"period = {period}")
@@ -206,3 +205,114 @@ def test_a_stored_case_of_an_older_version_still_loads():
                  (CASES / "breakwater.toml").read_text()).replace("dp = 0.01", "dp = 0.02")
     case = stored_case(src, "old/run.h5")
     assert case.paddle.gauge_distances(case.particles.dp) == pytest.approx([0.04, 0.10])
+
+
+def test_overwrite_replaces_only_a_run_directory_of_the_flumes_own(tmp_path):
+    """--overwrite never deletes what the flume did not write: a folder holding the case
+    file being read (or anything else) is refused, one line, exit 2, every file kept; a run
+    directory of the flume's own, with the figures and CSV its commands put in it, is replaced."""
+    folder = tmp_path / "scratch"
+    folder.mkdir()
+    case = folder / "breakwater.toml"
+    case.write_text((CASES / "breakwater.toml").read_text())
+    (folder / "notes.txt").write_text("mine")
+    before = sorted(p.name for p in folder.iterdir())
+    res = run_cli("run", str(case), "--out", str(folder), "--overwrite", "--tmax", "0.05", "--dp", "0.04")
+    assert res.returncode == 2, res.stderr
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "only a run directory" in lines[0] and str(folder) in lines[0]
+    assert sorted(p.name for p in folder.iterdir()) == before and (folder / "notes.txt").read_text() == "mine"
+    # a run directory of the flume's own: replaced, its figures folder with it
+    run = tmp_path / "run"
+    args = ("run", str(CASES / "breakwater.toml"), "--out", str(run), "--tmax", "0.05", "--dp", "0.04", "--quiet")
+    assert run_cli(*args).returncode == 0
+    (run / "figures").mkdir()
+    (run / "figures" / "fig4.png").write_bytes(b"\x89PNG")
+    res = run_cli(*args, "--overwrite")
+    assert res.returncode == 0, res.stderr
+    assert (run / "run.h5").exists() and not (run / "figures").exists()
+    # ... but not once something foreign is in it
+    (run / "my_analysis.py").write_text("print(1)")
+    res = run_cli(*args, "--overwrite")
+    assert res.returncode == 2 and "my_analysis.py" in res.stderr and (run / "my_analysis.py").exists()
+
+
+@pytest.mark.parametrize("option, says", [("--overwrite", "replaces nothing"),
+                                          ("--legacy-output", "did not write SPHysics files")])
+def test_restart_refuses_the_options_it_cannot_honour(tmp_path, option, says):
+    """--restart continues a run as it was started: an option that would change that is
+    refused with one line, not dropped without a word."""
+    from pysph_driver.case import load_case
+    from pysph_driver.runner import Run
+    run = Run(load_case(CASES / "breakwater.toml", ["particles.dp=0.04", "time.t_end=0.2"]),
+              out_dir=tmp_path / "run", threads=1)
+    run.progress = lambda r: setattr(r, "stop_requested", r.step_number >= 5)
+    assert run.run().status == "interrupted"
+    run.writer.close()
+    res = run_cli("run", str(CASES / "breakwater.toml"), "--dp", "0.04", "--tmax", "0.2", "--restart",
+                  str(tmp_path / "run" / "checkpoint.npz"), option)
+    assert res.returncode == 2, res.stderr
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and option in lines[0] and says in lines[0], res.stderr
+
+
+def test_unusable_output_path(tmp_path):
+    """An output directory that cannot be made (a file stands in its path): one line naming
+    it, exit status 2, nothing written."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    out = blocker / "run"
+    res = run_cli("run", str(CASES / "breakwater.toml"), "--dp", "0.04", "--tmax", "0.05", "--out", str(out))
+    assert res.returncode == 2, res.stderr
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "not a directory" in lines[0] and str(out) in lines[0], res.stderr
+    assert blocker.read_text() == "x" and sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+@pytest.fixture(scope="module")
+def stopped_run(tmp_path_factory):
+    """A run stopped after 5 steps, with its checkpoint."""
+    from pysph_driver.case import load_case
+    from pysph_driver.runner import Run
+    out = tmp_path_factory.mktemp("stopped") / "run"
+    run = Run(load_case(CASES / "breakwater.toml", ["particles.dp=0.04", "time.t_end=0.2"]), out_dir=out, threads=1)
+    run.progress = lambda r: setattr(r, "stop_requested", r.step_number >= 5)
+    assert run.run().status == "interrupted"
+    run.writer.close()
+    return out
+
+
+@pytest.mark.parametrize("damage, says", [
+    (lambda b: b[: len(b) // 2], "not a readable checkpoint"),
+    (lambda b: b"", "not a readable checkpoint"),
+    (lambda b: b"PK\x03\x04" + bytes(64), "not a readable checkpoint"),
+    (None, "the case differs from the checkpoint's")])
+def test_broken_or_foreign_checkpoint(tmp_path, stopped_run, damage, says):
+    """A truncated, emptied or garbled checkpoint, or one of another case: one line naming
+    the file, exit status 2, and the run directory it belongs to left as it was."""
+    import shutil
+    run = tmp_path / "run"
+    shutil.copytree(stopped_run, run)
+    ck = run / "checkpoint.npz"
+    args = ["--dp", "0.04", "--tmax", "0.2"]
+    if damage is not None:
+        ck.write_bytes(damage(ck.read_bytes()))
+    else:
+        args += ["--set", "wave.height=0.08"]                 # another case
+    before = {p.name: p.read_bytes() for p in run.iterdir()}
+    res = run_cli("run", str(CASES / "breakwater.toml"), *args, "--restart", str(ck))
+    assert res.returncode == 2, res.stderr
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and says in lines[0] and str(ck) in lines[0], res.stderr
+    assert {p.name: p.read_bytes() for p in run.iterdir()} == before
+
+
+def test_convert_refuses_to_overwrite(tmp_path):
+    """convert writes a new TOML file; an existing one is replaced only with --overwrite."""
+    deck = CASES / "sphysics" / "Case1" / "Case1.txt"
+    out = tmp_path / "case.toml"
+    out.write_text("mine")
+    res = run_cli("convert", str(deck), "--out", str(out))
+    assert res.returncode == 2 and "--overwrite" in res.stderr and out.read_text() == "mine"
+    assert run_cli("convert", str(deck), "--to", str(out), "--overwrite").returncode == 0
+    assert "[physics]" in out.read_text()

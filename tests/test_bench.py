@@ -30,8 +30,9 @@ def test_bench_refuses_zero_repeats(tmp_path):
 def test_bench_run_times_whole_runs_from_a_developed_state(tmp_path):
     """`bench --run`: the state is developed once and kept; each repeat continues it with
     `pysph-driver run --restart` for --tmax seconds; the figures follow from run.h5."""
-    from pysph_driver.case import load_case
     from conftest import CASES
+
+    from pysph_driver.case import load_case
     states, out = tmp_path / "states", tmp_path / "run.json"
     args = ("bench", "--run", str(CASES / "breakwater.toml"), "--dp", "0.04", "--develop", "0.3",
             "--tmax", "0.1", "--threads", "1", "--repeats", "2", "--state-dir", str(states))

@@ -3,12 +3,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from pysph_driver.case import case_from_text
-from pysph_driver.engine import KERNEL_CODES, Engine, _core
-from pysph_driver.geometry import build_particles
-
 from conftest import still_water_case
+
+from pysph_driver import options
+from pysph_driver.case import case_from_text
+from pysph_driver.engine import Engine, _core
+from pysph_driver.geometry import build_particles
 
 
 def kernel(name: str, h: float, r: np.ndarray):
@@ -16,7 +16,7 @@ def kernel(name: str, h: float, r: np.ndarray):
     r = np.ascontiguousarray(r, float)
     w = np.zeros_like(r)
     f = np.zeros_like(r)
-    api.api_kernel(KERNEL_CODES[name], h, r.size, r, w, f)
+    api.api_kernel(options.code("physics.kernel", name), h, r.size, r, w, f)
     return w, f
 
 
@@ -145,8 +145,9 @@ def test_wall_depth_of_layered_walls():
     the paddle's as well, and a single repulsive layer 0.5 dp; mDBC puts the face on the
     bed line (z = 0; the first layer at -dp/2) and mirrors each particle through it by twice
     its depth along its normal."""
-    from pysph_driver.case import case_from_text
     from conftest import still_water_case
+
+    from pysph_driver.case import case_from_text
     dp = 0.02
     for boundary, depths in (("mdbc", [0.5, 1.5, 2.5]), ("repulsive", [0.5])):
         case = case_from_text(still_water_case(boundary, dp=dp))
@@ -163,3 +164,57 @@ def test_wall_depth_of_layered_walls():
             # the water stands on the face: its first row half a spacing above it
             assert np.isclose(p.z[p.kind == 0].min(), 0.5 * dp)
     assert np.all(p.wall_depth[p.kind == 0] == 0.0)
+
+
+# the core's parameter for each option's name
+CORE_PARAMETERS = {
+    "physics.kernel": {"quadratic": "kernel_quadratic", "cubic": "kernel_cubic", "wendland": "kernel_wendland",
+                       "gaussian": "kernel_gaussian"},
+    "physics.viscosity": {"artificial": "visc_artificial", "laminar": "visc_laminar",
+                          "laminar_sps": "visc_laminar_sps"},
+    "physics.boundary": {"repulsive": "bc_repulsive", "dynamic": "bc_dynamic", "extrapolated": "bc_extrapolated",
+                         "mdbc": "bc_mdbc"},
+    "physics.wall_slip": {"free_slip": "slip_free", "no_slip": "slip_no", "wall_velocity": "slip_wall"},
+    "physics.wall_pressure": {"gradient": "wallp_gradient", "hydrostatic": "wallp_hydrostatic"},
+    "physics.density_filter": {"none": "filter_none", "shepard": "filter_shepard", "mls": "filter_mls"},
+    "physics.density_diffusion": {"none": "diffusion_none", "molteni": "diffusion_molteni",
+                                  "fourtakas": "diffusion_fourtakas"},
+    "physics.precision": {"double": "precision_double", "mixed": "precision_mixed"},
+    "time.scheme": {"predictor_corrector": "scheme_predictor_corrector", "verlet": "scheme_verlet",
+                    "symplectic": "scheme_symplectic", "leapfrog": "scheme_leapfrog"},
+}
+
+
+def test_option_codes_are_the_cores():
+    """Every option's code in pysph_driver.options is the core's own parameter for it (the
+    kernels' are in sph_kernels, which Python does not see: they are checked through a
+    kernel's value at q = 0), and the escape policy's are the ones sph_integrator reads."""
+    fc = _core()
+    for option, names in CORE_PARAMETERS.items():
+        assert set(names) == set(options.names(option)), option
+        for name, param in names.items():
+            if option == "physics.kernel":
+                continue
+            assert int(getattr(fc.sph_state, param)) == options.code(option, name), (option, name)
+    # the kernels: each code gives that kernel (W(0) of the 2-D kernels, times h^2)
+    w0 = {"quadratic": 3 / (2 * np.pi), "cubic": 10 / (7 * np.pi), "wendland": 7 / (4 * np.pi)}
+    for name, value in w0.items():
+        w, _ = kernel(name, 1.0, np.array([0.0]))
+        assert w[0] == pytest.approx(value, rel=1e-12), name
+    assert (options.code("checks.on_escape", "stop"), options.code("checks.on_escape", "drop")) == (0, 1)
+
+
+def test_a_replaced_engine_refuses_to_be_read():
+    """The core holds one particle set: a second Engine releases the first one's arrays, and
+    the first then raises a clear error for its views, its particle set and its steps instead
+    of reading released memory."""
+    from pysph_driver.errors import EngineError
+    case = case_from_text(still_water_case(), "a.toml")
+    first = Engine(case, build_particles(case), threads=1)
+    assert first.x.size == first.ps.n > 0
+    second = Engine(case, build_particles(case), threads=1)
+    for read in (lambda: first.x, lambda: first.rho, lambda: first.ps, lambda: first.step(1e-4),
+                 lambda: first.get_state()):
+        with pytest.raises(EngineError, match="newer Engine"):
+            read()
+    assert second.x.size == second.ps.n                    # the live one works

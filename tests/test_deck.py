@@ -8,12 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from pysph_driver.deck import (Beach, Box, Deck, looks_like_deck, read_deck, read_deck_text,
-                               read_motion_file)
-from pysph_driver.errors import InputError
-
 from conftest import SPHYSICS_CASE1, SPHYSICS_DECKS
+
+from pysph_driver.deck import Beach, Box, Deck, looks_like_deck, read_deck, read_deck_text, read_motion_file
+from pysph_driver.errors import InputError
 
 LEGACY = SPHYSICS_DECKS
 REFERENCE = SPHYSICS_CASE1

@@ -7,11 +7,10 @@ import random
 import re
 
 import pytest
+from conftest import SPHYSICS_DECKS
 
 from pysph_driver.deck import Deck, looks_like_deck, read_deck, read_deck_text
 from pysph_driver.errors import InputError
-
-from conftest import SPHYSICS_DECKS
 
 LEGACY = SPHYSICS_DECKS
 CASES = ["Case1", "Case2", "Case3", "Case4", "Case7"]
@@ -118,7 +117,7 @@ def test_mutated_decks(case):
         text = rng.choice([eol, "\n", "\r\n"]).join(new)
         name = f"{case}_mutant{k}.txt"
         n_lines = text.count("\n") + 1 if "\n" in text else text.count("\r") + 1
-        outcomes[check_outcome(lambda: read_deck_text(text, name), name, n_lines)] += 1
+        outcomes[check_outcome(lambda: read_deck_text(text, name), name, n_lines)] += 1  # noqa: B023 - called at once
         looks_like_deck(text)                # must not raise either
     # the mutations are mostly fatal, but not all (e.g. a deleted trailing blank line)
     assert outcomes["error"] > N_PER_CASE // 2
@@ -147,7 +146,7 @@ def test_files_random_bytes_truncated_and_empty(tmp_path):
         p = tmp_path / f"deck_{k}.txt"
         p.write_bytes(data)
         n_lines = max(data.count(b"\n"), data.count(b"\r")) + 1
-        check_outcome(lambda: read_deck(p), p.name, n_lines)
+        check_outcome(lambda: read_deck(p), p.name, n_lines)  # noqa: B023 - called at once
         count += 1
     assert count == 120
 

@@ -88,6 +88,7 @@ def test_quick_start_commands_parse(capsys):
     """Every pysph-driver command of the README and docs/quickstart.md is one the CLI accepts
     (parsed, not run: the runs are long), and every make target they name exists."""
     import shlex
+
     from pysph_driver import cli
     makefile = (REPO / "Makefile").read_text()
     seen = set()

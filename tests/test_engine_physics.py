@@ -7,11 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import REPO, still_water_case
 
 from pysph_driver.case import case_from_text
 from pysph_driver.runner import Run
-
-from conftest import REPO, still_water_case
 
 
 @pytest.mark.parametrize("boundary", ["repulsive", "dynamic", "extrapolated"])

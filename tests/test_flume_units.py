@@ -5,19 +5,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CASES, run_cli, still_water_case
 
 from pysph_driver import paddle as pad
 from pysph_driver import waves
-from pysph_driver.case import case_from_text, load_case
+from pysph_driver.case import case_from_text
 from pysph_driver.engine import Engine
-from pysph_driver.errors import InputError
 from pysph_driver.geometry import build_particles
-
-from conftest import CASES, run_cli, still_water_case
 
 
 class FakeWave:
@@ -280,7 +277,7 @@ def test_absorber_with_a_strip_of_gauges():
 def test_strip_target_and_probe_are_means():
     """The strip's target is the mean of the target wave at its gauges (moving with the
     paddle), and the probe hands the controller the mean of the surface there."""
-    from pysph_driver.probes import Probes
+    from pysph_driver.probes import ProbeSampler
     w = waves.RegularWave(0.05, 1.3, 0.266)
     c = pad.PlainPiston(x_rest=0.5, gauge_offset=0.05, wave=w, gauge_count=3, gauge_spacing=0.1)
     c.x = 0.02
@@ -293,7 +290,7 @@ def test_strip_target_and_probe_are_means():
     class _Surface:
         def free_surface(self, xs):
             return 0.3 + 0.1 * np.asarray(xs)
-    pr = object.__new__(Probes)
+    pr = object.__new__(ProbeSampler)
     pr.paddle, pr.engine, pr.paddle_zero = c, _Surface(), 0.3
     assert pr.paddle_eta() == pytest.approx(0.1 * 0.67)
     pr.paddle = pad.Flap(x_rest=0.0, gauge_offset=0.05, gauge_count=3, gauge_spacing=0.1)

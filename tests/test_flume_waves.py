@@ -11,12 +11,11 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
+from conftest import CASES, run_cli
 
 from pysph_driver.analysis import zero_crossing
 from pysph_driver.case import case_from_text
 from pysph_driver.runner import Run
-
-from conftest import CASES, run_cli
 
 H, T, D = 0.10, 1.3, 0.266
 

@@ -3,7 +3,6 @@ the probe interval."""
 from __future__ import annotations
 
 import numpy as np
-
 from conftest import CASES
 
 

@@ -6,13 +6,11 @@ import contextlib
 import io
 import random
 
-import pytest
+from conftest import CASES
 
 from pysph_driver.case import case_from_text
 from pysph_driver.cli import main
 from pysph_driver.errors import InputError
-
-from conftest import CASES
 
 BASE = (CASES / "breakwater.toml").read_text()
 GARBAGE = ["", "=", "[", "]", "[[", "]]", '"', "'''", "nan", "inf", "-1", "0", "1e999", "true",

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import CASES, run_cli
 
 from pysph_driver.geometry import FLUID
 from pysph_driver.output import RunFile
 from pysph_driver.paddle import target_wave
-
-from conftest import CASES, run_cli
 
 DP = 0.02            # Hs / dp = 4: the coarsest the example is run at
 T_END = 12.0

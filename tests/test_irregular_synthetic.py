@@ -7,7 +7,6 @@ reads 14 % for a perfect absorber: its floor is above the 10 % reflection criter
 from __future__ import annotations
 
 import numpy as np
-
 from conftest import load_tool
 
 
@@ -30,8 +29,8 @@ def test_regular_train_measure_recovers_the_reflection_put_in():
     assert _regular_reading(syn, 0.0, 1.0, (12.0, 17.0)) < 0.012
     assert abs(_regular_reading(syn, 0.06, 1.0, (12.0, 17.0)) - 0.06) < 0.005
     # the wave the paddle sends before the wall's reflection is back is the target, alone
-    from pysph_driver.analysis import mansard_funke
     from pysph_driver import waves
+    from pysph_driver.analysis import mansard_funke
     from pysph_driver.paddle import StoppedWave
     v = syn.v
     x = np.asarray(v.IRR_ARRAY)
@@ -56,7 +55,7 @@ def test_whole_repeat_period_measure_resolves_a_few_per_cent():
     period of 5 Tp per window, pooled over 11 windows; on the linear flume a perfect absorber
     reads 0.8-2.9 % and R = 0.05 reads 4.9-5.6 % (delta 0-0.2)."""
     syn = load_tool("irregular_synthetic")
-    v = syn.v
+    v = load_tool("validate")
     from pysph_driver.paddle import StoppedWave
     target = StoppedWave(v.wall_flume_wave(v.IRR_SHORT["repeat"]), v.IRR_SHORT["stop"], v.IRR_RAMP)
     x = np.asarray(v.IRR_ARRAY)
@@ -78,9 +77,10 @@ def test_analyse_separates_irregular_waves_over_whole_repeat_periods():
     arriving-only stationary sea then reads no wave leaving), whole periods for a regular one,
     and a note where no repeat period fits (there the same sea reads 17 %)."""
     from types import SimpleNamespace
+
     from pysph_driver import waves
     from pysph_driver.analysis import mansard_funke
-    from pysph_driver.report import spectral_window
+    from pysph_driver.runanalysis import spectral_window
     v = load_tool("irregular_synthetic").v
     irregular = SimpleNamespace(type="irregular", repeat_period=v.IRR_REPEAT)
     spec, note = spectral_window((6.5, 39.5), v.IRR_TP, irregular)

@@ -8,15 +8,14 @@ import random
 
 import numpy as np
 import pytest
+from conftest import SPHYSICS_CASE1, SPHYSICS_DECKS, run_cli
 
-from pysph_driver.case import case_from_text, load_case, to_toml
+from pysph_driver.case import load_case
 from pysph_driver.deck import read_deck, read_deck_text
 from pysph_driver.errors import InputError
 from pysph_driver.geometry import build_particles
 from pysph_driver.legacy import deck_to_case
 from pysph_driver.output import RunFile, read_part_file
-
-from conftest import SPHYSICS_CASE1, SPHYSICS_DECKS, run_cli
 
 REF = SPHYSICS_CASE1
 DECKS = SPHYSICS_DECKS

@@ -7,12 +7,11 @@ import math
 
 import numpy as np
 import pytest
+from conftest import CASES, run_cli, still_water_case
 
 from pysph_driver.case import case_from_text
 from pysph_driver.overtopping import eurotop_vertical_wall, overtopping_events, run_overtopping
 from pysph_driver.runner import Run
-
-from conftest import CASES, run_cli, still_water_case
 
 
 def test_discharge_of_a_uniform_current():

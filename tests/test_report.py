@@ -330,7 +330,7 @@ def test_cli_analyse(runs, tmp_path, capsys):
 def test_plot_compare(tmp_path):
     from pysph_driver.plots import plot_compare
     rows = []
-    for i, t in enumerate(np.linspace(0.0, 1.0, 6)):
+    for t in np.linspace(0.0, 1.0, 6):
         ours = {"front": 0.5 + t, "column": 0.3 - 0.1 * t, "kinetic": 10 * t + 1.0, "potential": 100 - 10 * t,
                 "mean_density": 1000.5, "count": 500}
         ref = {k: v * 1.01 for k, v in ours.items()}

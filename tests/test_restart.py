@@ -11,7 +11,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-
 from conftest import CASES, REPO, run_cli
 
 # The breakwater flume at a coarse resolution: absorbing paddle, SPS, repulsive walls,
@@ -217,3 +216,69 @@ def test_restart_refuses_a_checkpoint_of_other_code(tmp_path, version, says):
     assert len(lines) == 1 and str(ck) in lines[0] and says in lines[0], res.stderr
     assert code_version() in lines[0]
     assert {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()} == before
+
+
+def test_a_checkpoint_holds_every_particle_field_of_the_core(tmp_path):
+    """The particle fields have one table (fortran/sph_fields.fypp): the core allocates,
+    permutes and counts exactly those, Python sees each as a view of n values, and a
+    checkpoint holds each one, so that a field added to the table needs nothing in Python."""
+    from pysph_driver.case import load_case
+    from pysph_driver.engine import particle_fields
+    from pysph_driver.runner import Run
+    fields = particle_fields()
+    assert len(fields) == len(set(fields)) >= 37 and {"x", "rho", "kind", "id", "txx", "cs"} <= set(fields)
+    run = Run(load_case(CASES / "breakwater.toml", ["particles.dp=0.04", "time.t_end=0.01"]), out_dir=tmp_path / "r",
+              threads=1)
+    eng = run.engine
+    n = eng.ps.n
+    kinds = {name: np.asarray(getattr(eng.ps, name)) for name in fields}
+    assert all(a.shape == (n,) for a in kinds.values())
+    per_particle = sum(a.dtype.itemsize for a in kinds.values())
+    assert float(eng._api.api_memory()) >= n * per_particle
+    ck = run.write_checkpoint()
+    with np.load(ck) as data:
+        saved = {k[3:] for k in data.files if k.startswith("ps_")}
+    assert saved == set(fields)
+
+
+def test_a_second_run_into_a_busy_directory_is_refused(tmp_path):
+    """One run writes into a directory at a time: a second run with --overwrite into the
+    directory of a run going on gets one line and exit status 2 (it would have deleted the
+    live run's files), and the first goes on undisturbed."""
+    out = tmp_path / "busy"
+    first = _start(COARSE + ["--tmax", "2.0"], out)
+    _wait_for_snapshots(out, first, 1)
+    try:
+        res = run_cli("run", str(CASES / "breakwater.toml"), "--out", str(out), "--quiet", "--threads", "1",
+                      *COARSE, "--tmax", "2.0", "--overwrite", env={"OMP_NUM_THREADS": "1"})
+        assert res.returncode == 2, res.stderr
+        lines = [line for line in res.stderr.splitlines() if line.strip()]
+        assert len(lines) == 1 and "another run is writing into this directory" in lines[0], res.stderr
+        assert first.poll() is None and (out / "run.h5").exists()      # still running, nothing deleted
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=120)
+
+
+@pytest.mark.parametrize("mode", ["warn", "stop"])
+def test_monitors_against_their_limits(tmp_path, mode):
+    """The run's monitors (particles inside solids, fluid volume, mean level, the paddle's
+    drift from its target) go to run.h5 at every probe sample; a limit of [checks] that a
+    monitor passes warns once, or stops the run with exit status 3 keeping what it wrote."""
+    out = tmp_path / mode
+    res = run_cli("run", str(CASES / "breakwater.toml"), "--out", str(out), "--dp", "0.04", "--tmax", "2.0",
+                  "--threads", "1", "--set", "checks.max_paddle_drift=0.001", "--set", f"checks.on_breach={mode}",
+                  "--set", "checks.max_volume_change=0.01", env={"OMP_NUM_THREADS": "1"})
+    says = [line for line in res.stderr.splitlines() if "monitor paddle_drift" in line]
+    with h5py.File(out / "run.h5", "r") as fh:
+        m = {k: fh["monitors"][k][()] for k in fh["monitors"]}
+        status = fh["run"].attrs["status"]
+    assert set(m) == {"time", "inside_solids", "fluid_volume", "mean_level", "paddle_drift"}
+    assert np.isnan(m["paddle_drift"][m["time"] < 1.3 - 0.02]).all()      # a whole period first
+    assert np.abs(m["fluid_volume"] / m["fluid_volume"][0] - 1).max() < 0.01   # that limit holds
+    if mode == "warn":
+        assert res.returncode == 0 and status == "completed" and len(says) == 1, res.stderr
+        assert m["time"][-1] == pytest.approx(2.0, abs=0.011)
+    else:
+        assert res.returncode == 3 and status == "unstable" and says, res.stderr
+        assert m["time"][-1] < 2.0 and abs(m["paddle_drift"][-1]) > 0.001

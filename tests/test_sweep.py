@@ -9,10 +9,8 @@ from pathlib import Path
 import h5py
 import pytest
 
-from pysph_driver.errors import InputError
-
 from pysph_driver import cli, sweep
-
+from pysph_driver.errors import InputError
 
 TINY_FLUME = """
 name = "tiny_flume"
@@ -80,12 +78,12 @@ def test_sweep_runs_the_product_and_resumes(tmp_path, capsys):
     assert len(rows) == 4
     assert {(r["wave.height"], r["wave.period"]) for r in rows} == set(itertools.product(HEIGHTS, PERIODS))
     assert all(r["status"] == "completed" for r in rows)
-    for col in ("Kr", "H_incident", "H_reflected", "Kr_gs", "Kr_paddle", "H_mean_x0.8",
-                "H_mean_x1.2", "F_peak_end", "F_max_end", "time", "steps"):
+    for col in ("Kr", "H_incident_m", "H_reflected_m", "Kr_gs", "Kr_paddle", "H_mean_x0.8_m",
+                "H_mean_x1.2_m", "F_peak_end_N_per_m", "F_max_end_N_per_m", "time_s", "steps", "wall_time_s"):
         assert col in rows[0], col
     for r in rows:
-        assert float(r["time"]) == pytest.approx(0.3)
-        assert float(r["F_max_end"]) > 0            # hydrostatic force on the end wall
+        assert float(r["time_s"]) == pytest.approx(0.3)
+        assert float(r["F_max_end_N_per_m"]) > 0            # hydrostatic force on the end wall
         assert float(r["Kr_paddle"]) >= 0
         assert r["run"] == _name(r["wave.height"], r["wave.period"])
     # each run is the case with the overrides and its varied values

@@ -57,3 +57,26 @@ def test_one_and_two_threads_bitwise_identical(tmp_path, case, dp, steps, overri
         assert np.array_equal(a[f], b[f]), f"{case}: field {f} differs between 1 and 2 threads"
     # the run really moved (not a trivial comparison)
     assert np.abs(a["u"]).max() > 0.0
+
+
+def test_the_command_line_warns_on_a_busy_machine_and_lets_threads_sleep(monkeypatch, caplog):
+    """On a machine whose load leaves fewer free cores than threads, a run's threads sleep
+    while they wait (unless the user chose OpenMP's policy) and one line says the machine is
+    busy; on free cores OpenMP's own default stays."""
+    import logging
+    import os
+
+    from pysph_driver import cli
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    for load, busy in ((1.9, True), (0.1, False)):
+        monkeypatch.setattr(cli, "_busy_now", lambda cores, load=load: load)
+        monkeypatch.delenv("OMP_WAIT_POLICY", raising=False)
+        cli._thread_policy(2)
+        assert (os.environ.get("OMP_WAIT_POLICY") == "passive") == busy, load
+        monkeypatch.setenv("OMP_WAIT_POLICY", "active")
+        cli._thread_policy(2)
+        assert os.environ["OMP_WAIT_POLICY"] == "active"        # the user's choice stays
+        caplog.clear()
+        with caplog.at_level(logging.WARNING, logger="pysph_driver"):
+            cli.warn_if_busy(2)
+        assert any("machine is busy" in r.message for r in caplog.records) == busy, load

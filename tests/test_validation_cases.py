@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from conftest import load_tool
 
 
@@ -103,6 +102,7 @@ def test_band_hm0_of_a_sine(validate):
     """Hm0 over a band from the amplitude spectrum: a sine of amplitude a on a bin gives
     4 sqrt(a^2 / 2); one outside the band gives nothing."""
     import numpy as np
+
     from pysph_driver.analysis import _amplitude_spectra
     t = 0.01 * np.arange(750)                 # 7.5 s: 0.8 Hz and 2.4 Hz on bins
     a = 1e-3
@@ -121,7 +121,7 @@ def test_wall_flume_windows(validate):
     assert g1 == w["stop_time"] < a0 < a1 < w["t_end"]
     # the peak's reflection of the last waves needs 2 L - x_first at the group velocity
     # (the window's ends are rounded inwards to 0.1 s)
-    cg = validate._group_velocity(1.0 / validate.IRR_TP)
+    cg = validate.group_velocity(1.0 / validate.IRR_TP)
     back = (2 * validate.IRR_LENGTH - min(validate.IRR_SEP)) / cg
     assert back - 0.1 < a1 - w["stop_time"] <= back
     # finite-depth group velocity at fp: between the deep- and shallow-water limits
@@ -149,7 +149,6 @@ def test_gauge_strip_case_and_names(validate):
 def test_measured_absorber_case(validate):
     """The absorber fitted to the measured paddle carries the measured response into
     the case, and its fit beats the long-wave gain with the delay in linear theory over the band."""
-    import numpy as np
     from pysph_driver import paddle
     from pysph_driver.case import case_from_text, validate_case
     case = case_from_text(validate._irregular_case(0.0085, "absorbing", absorber="measured", array=True,

@@ -8,11 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CASES
 
 from pysph_driver import animate, cli, vtk_export
 from pysph_driver.errors import InputError
-
-from conftest import CASES
 
 
 def _cli(argv: list[str]) -> int:
@@ -42,6 +41,7 @@ def _pvd(path: Path) -> list[tuple[float, str]]:
 
 def test_export_vtk_reads_back(tiny_run, tmp_path):
     import meshio
+
     from pysph_driver.output import RunFile
     out = tmp_path / "vtk"
     assert _cli(["export-vtk", str(tiny_run / "run.h5"), str(out)]) == 0
@@ -52,7 +52,7 @@ def test_export_vtk_reads_back(tiny_run, tmp_path):
     entries = _pvd(out / "particles.pvd")
     assert [f for _, f in entries] == [f"particles_{i:05d}.vtu" for i in range(times.size)]
     assert np.allclose([t for t, _ in entries], times, rtol=0, atol=1e-12)
-    for (t, name), snap in zip(entries, snaps):
+    for (_t, name), snap in zip(entries, snaps):
         m = meshio.read(out / name)
         n = snap["x"].size
         assert m.points.shape == (n, 3)
@@ -171,3 +171,31 @@ def test_new_subcommands_bad_input_is_one_line(tmp_path):
         assert code == 2, (argv, err.getvalue())
         assert len(lines) == 1 and lines[0].startswith("pysph-driver: error: "), (argv, lines)
         assert not out.exists(), argv
+
+
+def test_writers_take_out_and_refuse_to_overwrite(tiny_run, tmp_path):
+    """export-vtk, export-csv and animate take --out like run (the positional form still
+    works); an existing output is refused unless --overwrite, which replaces only the files
+    of the command's own kinds and refuses a folder holding anything else."""
+    from conftest import run_cli
+    vtk = tmp_path / "vtk"
+    assert run_cli("export-vtk", str(tiny_run), "--out", str(vtk)).returncode == 0
+    n = len(list(vtk.glob("*.vtu")))
+    again = run_cli("export-vtk", str(tiny_run), str(vtk))
+    assert again.returncode == 2 and "--overwrite" in again.stderr
+    assert run_cli("export-vtk", str(tiny_run), "--out", str(vtk), "--overwrite", "--every", "2").returncode == 0
+    assert 0 < len(list(vtk.glob("*.vtu"))) < n                 # replaced, not added to
+    (vtk / "notes.txt").write_text("mine")
+    res = run_cli("export-vtk", str(tiny_run), "--out", str(vtk), "--overwrite")
+    assert res.returncode == 2 and "notes.txt" in res.stderr and (vtk / "notes.txt").exists()
+    csv_dir = tmp_path / "csv"
+    assert run_cli("export-csv", str(tiny_run), "--out", str(csv_dir)).returncode == 0
+    (csv_dir / "old.csv").write_text("t\n")
+    assert run_cli("export-csv", str(tiny_run), "--out", str(csv_dir)).returncode == 2
+    assert run_cli("export-csv", str(tiny_run), "--out", str(csv_dir), "--overwrite").returncode == 0
+    gif = tmp_path / "a.gif"
+    gif.write_bytes(b"old")
+    res = run_cli("animate", str(tiny_run), "--out", str(gif))
+    assert res.returncode == 2 and gif.read_bytes() == b"old"
+    both = run_cli("export-csv", str(tiny_run), str(tmp_path / "x"), "--out", str(tmp_path / "y"))
+    assert both.returncode == 2 and "two outputs" in both.stderr

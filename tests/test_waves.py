@@ -3,10 +3,23 @@ import numpy as np
 import pytest
 
 from pysph_driver import waves as w
-from pysph_driver.waves import (G, IrregularWave, RegularWave, angular_frequency,
-                                biesel_flap, biesel_piston, breaking_limit_height, celerity,
-                                group_velocity, jonswap, period_from_wavenumber,
-                                pierson_moskowitz, ramp, wavelength, wavenumber)
+from pysph_driver.waves import (
+    G,
+    IrregularWave,
+    RegularWave,
+    angular_frequency,
+    biesel_flap,
+    biesel_piston,
+    breaking_limit_height,
+    celerity,
+    group_velocity,
+    jonswap,
+    period_from_wavenumber,
+    pierson_moskowitz,
+    ramp,
+    wavelength,
+    wavenumber,
+)
 
 D_REF, T_REF = 0.266, 1.3  # Didier & Neves (2012) flume
 
@@ -378,6 +391,7 @@ def test_irregular_repeat_period_puts_every_component_on_a_bin():
         IrregularWave(hs=0.08, tp=T_REF, depth=D_REF, repeat_period=1.0)
     # a case's wave.repeat_period reaches the paddle's target
     from conftest import CASES
+
     from pysph_driver.case import case_from_text
     from pysph_driver.paddle import target_wave
     text = (CASES / "breakwater.toml").read_text().replace('type = "regular"', 'type = "irregular"')

@@ -24,8 +24,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-import validate as v                                     # noqa: E402
-import regular_absorption as ra                          # noqa: E402
+import regular_absorption as ra  # noqa: E402
+import validate as v  # noqa: E402
 
 # The cubic-kernel trains (docs/validation/cases/regular_train_T*_delay_cubic.toml): run, period (s), window (s)
 CUBIC_TRAINS = (("regular_train_T1.6_delay_cubic", 1.6, (10.5, 15.3)),

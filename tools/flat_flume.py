@@ -71,6 +71,7 @@ def windows(x: np.ndarray, period: float, depth: float, ramp: float, length: flo
 
 def analyse(run_dir: Path) -> dict:
     import h5py
+
     from pysph_driver import waves
     with h5py.File(run_dir / "run.h5", "r") as f:
         case = json.loads(f.attrs["case"])

@@ -124,7 +124,7 @@ def generate() -> str:
     out.append("- [Top level](#top-level)")
     for section, cls in C.SECTIONS.items():
         out.append(f"- [`[{section}]`](#{section}) — {(cls.__doc__ or '').strip().splitlines()[0]}")
-        for (sec, name), sub in C.SUBTABLES.items():
+        for (sec, name), _table in C.SUBTABLES.items():
             if sec == section:
                 out.append(f"  - [`[[{sec}.{name}]]`](#{sec}{name})")
     out.append("")

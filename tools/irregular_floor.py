@@ -22,8 +22,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-import validate as v                                     # noqa: E402
-from pysph_driver.analysis import mansard_funke          # noqa: E402
+import validate as v  # noqa: E402
+
+from pysph_driver.analysis import mansard_funke  # noqa: E402
 
 
 def floor(run: str, window, gauges=v.IRR_SEP) -> tuple[float, float, float]:

@@ -26,10 +26,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-import validate as v                                     # noqa: E402
-from pysph_driver import waves                           # noqa: E402
-from pysph_driver.analysis import mansard_funke          # noqa: E402
-from pysph_driver.paddle import StoppedWave              # noqa: E402
+import flume_designs as v  # noqa: E402
+
+from pysph_driver import waves  # noqa: E402
+from pysph_driver.analysis import mansard_funke  # noqa: E402
+from pysph_driver.paddle import StoppedWave  # noqa: E402
 
 DT = 0.01
 T_BASE = 400.0            # s: the signal lasts ~26 s; (R G)^n has died out long before

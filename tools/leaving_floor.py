@@ -26,8 +26,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-import validate as v                                     # noqa: E402
-from band_reflection import CUBIC_TRAINS                 # noqa: E402
+import validate as v  # noqa: E402
+from band_reflection import CUBIC_TRAINS  # noqa: E402
 
 BAND = (v.IRR_FIRST_ORDER[0] / v.IRR_TP, v.IRR_FIRST_ORDER[1] / v.IRR_TP)
 
@@ -42,10 +42,11 @@ def _other_bins(sep, period: float, window) -> float:
 
 def floor_density(run_dir: Path, period: float, window, delta: float = 0.1) -> tuple[float, float]:
     """(SPH, linear flume with a perfect absorber): the density leaving at the other bins."""
+    import irregular_synthetic as syn
+
     from pysph_driver import waves
     from pysph_driver.analysis import mansard_funke
     from pysph_driver.paddle import StoppedWave
-    import irregular_synthetic as syn
     sep, *_ = v._separation(run_dir, window, v.IRR_ARRAY)
     x = np.asarray(v.IRR_ARRAY)
     target = StoppedWave(waves.RegularWave(height=0.02, period=period, depth=v.D, ramp_duration=1.0), 8.0, 1.0)

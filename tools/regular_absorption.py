@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from pysph_driver.analysis import harmonic_amplitudes, mansard_funke   # noqa: E402
-from pysph_driver.output import RunFile                  # noqa: E402
+from pysph_driver.analysis import harmonic_amplitudes, mansard_funke  # noqa: E402
+from pysph_driver.output import RunFile  # noqa: E402
 
 
 def reflection(run: str, period: float, window, x_range=(0.6, 1.05), dt: float = 0.01) -> dict:

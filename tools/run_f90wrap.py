@@ -6,7 +6,6 @@ usage: run_f90wrap.py OUTDIR KIND_MAP MODULE_NAME source.f90 [...]
 """
 from __future__ import annotations
 
-import os
 import re
 import subprocess
 import sys
@@ -32,8 +31,9 @@ def main(argv: list[str]) -> int:
     subprocess.run(cmd + ["--f2cmap", kind_map, "-m", f"_{name}", "--lower", *wrappers],
                    cwd=outdir, check=True, stdout=subprocess.DEVNULL)
     py = outdir / f"{name}.py"
-    text = py.read_text()
-    text = re.sub(rf"^import _{name}\b", f"from . import _{name}", text, flags=re.M)
+    text, n = re.subn(rf"^import _{name}\b", f"from . import _{name}", py.read_text(), flags=re.M)
+    if n != 1:
+        sys.exit(f"run_f90wrap.py: {py.name} does not import _{name} as expected: f90wrap changed its output")
     py.write_text(text)
     # f2py-f90wrap makes every wrapped call catch SIGINT and longjmp out of the Fortran
     # routine, which would leave a time step half done (and OpenMP threads behind).  Keep
@@ -41,8 +41,11 @@ def main(argv: list[str]) -> int:
     # cleanly after the current step (the driver then writes a checkpoint).
     cmod = outdir / f"_{name}module.c"
     ctext = cmod.read_text()
-    ctext = ctext.replace("PyOS_setsig(SIGINT, f90wrap_abort_int_handler)", "PyOS_getsig(SIGINT)")
-    cmod.write_text(ctext)
+    handler = "PyOS_setsig(SIGINT, f90wrap_abort_int_handler)"
+    if handler not in ctext:
+        sys.exit(f"run_f90wrap.py: {cmod.name} does not install f90wrap's SIGINT handler as expected: "
+                 "f90wrap changed its output, and Ctrl-C would no longer stop a run cleanly")
+    cmod.write_text(ctext.replace(handler, "PyOS_getsig(SIGINT)"))
     # f2py writes the wrappers file only when needed: make sure meson finds it
     (outdir / f"_{name}-f2pywrappers.f").touch(exist_ok=True)
     return 0

@@ -58,7 +58,24 @@ RUNS = DOCS / "validation" / "runs"
 RESULTS = DOCS / "validation" / "results.json"
 REPORT = DOCS / "validation.md"
 FIGS = DOCS / "validation" / "figures"
-H, T, D = 0.10, 1.3, 0.266
+sys.path.insert(0, str(REPO / "tools"))
+from flume_designs import (  # noqa: E402
+    IRR_ARRAY,
+    IRR_FIRST_ORDER,
+    IRR_HS,
+    IRR_LENGTH,
+    IRR_RAMP,
+    IRR_REPEAT,
+    IRR_SEP,
+    IRR_TP,
+    D,
+    H,
+    T,
+    group_velocity,
+    irregular_windows,
+    wall_flume_wave,
+)
+
 GEN_LENGTH, GEN_T_END = 8.0, 10.5
 # Second order: two regular waves inside Madsen's range (Ursell number < 8 pi^2 / 3), with
 # gauges over a good part of the beat length 2 pi / (k_2 - 2 k) and a window after the free
@@ -123,6 +140,7 @@ def _provenance(section: str) -> dict:
     runs of a record must share it), the date the last run ended, the CPU model, the
     thread count and the summed wall time; and the command that made it."""
     import datetime
+
     import h5py
     commits, cpus, threads, wall, ended = set(), set(), set(), 0.0, 0.0
     for out in dict.fromkeys(_SECTION_RUNS):
@@ -183,6 +201,7 @@ def dam_break(threads: int, tmax: float = DAM_BREAK_TMAX) -> dict:
     and the water column at the left wall (largest z of the fluid with x < 0.1 m) at each output
     time, against the same quantities of SPHysics's own run of the deck."""
     import csv
+
     from pysph_driver.legacy import front_and_column
     from pysph_driver.output import RunFile
     out = RUNS / "dam_break_case1"
@@ -291,6 +310,7 @@ def breakwater(dp: float, tmax: float, threads: int, case: Path = PAPER_CASE, pr
         quasi-static force of the standing wave without the impacts, which last 10-30 ms
         and whose sampled peaks depend on the probe interval."""
         import h5py
+
         from pysph_driver import analysis as an
         with h5py.File(run_dir / "run.h5", "r") as fh:
             if "force" not in fh:
@@ -319,6 +339,10 @@ def breakwater(dp: float, tmax: float, threads: int, case: Path = PAPER_CASE, pr
                 "H_mean_2m": getattr(g, "H_mean", math.nan) if g else math.nan,
                 "force_mean_peak": getattr(f, "mean_peak", math.nan) if f else math.nan,
                 "force_max": getattr(f, "overall_max", math.nan) if f else math.nan,
+                # the per-wave peaks over every step (the record's step maxima; NaN in runs
+                # recorded before them)
+                "force_mean_peak_steps": getattr(f, "mean_step_peak", math.nan) if f else math.nan,
+                "force_max_steps": getattr(f, "step_max", math.nan) if f else math.nan,
                 "force_mean_peak_smoothed": smoothed_force_peak(run_dir, r),
                 "paddle_mean_x": r.paddle.get("mean_x", math.nan),
                 "paddle_drift": r.paddle.get("drift_change", math.nan),
@@ -327,9 +351,8 @@ def breakwater(dp: float, tmax: float, threads: int, case: Path = PAPER_CASE, pr
            "wall_s": [wall_a, wall_b]}
     if figures:
         out["table"] = text
-    else:
-        out["case"] = str(Path(case).relative_to(REPO)) if Path(case).is_relative_to(REPO) else str(case)
-        out["criteria"] = breakwater_criteria(out)
+    out["case"] = str(Path(case).relative_to(REPO)) if Path(case).is_relative_to(REPO) else str(case)
+    out["criteria"] = breakwater_criteria(out)
     return out
 
 
@@ -339,13 +362,33 @@ BW_FORCE, BW_FORCE_TOL = (130.0, 320.0), 0.15
 BW_VARIATION_WITH, BW_VARIATION_WITHOUT = 0.006, 0.015
 
 
+BW_PADDLE, BW_PADDLE_TOL = 0.42, 0.05     # the paddle's own reading a_R / (H/2)
+BW_DRIFT = 0.005                          # m: the absorbing paddle's mean position
+BW_CONVERGED = 0.05                       # relative change between the two finest dp
+
+
+def force_peak(numbers: dict) -> float:
+    """The wall force's mean per-wave peak: over every step where the run recorded the step
+    maxima (independent of the probe interval), else over the samples."""
+    v = numbers.get("force_mean_peak_steps", math.nan)
+    return v if v is not None and math.isfinite(v) else numbers["force_mean_peak"]
+
+
 def breakwater_criteria(rec: dict) -> dict:
     a, n = rec["absorbing"], rec["none"]
     return {"Kr": abs(a["Kr_MF"] - BW_KR) <= BW_KR_TOL,
-            "force_with": abs(a["force_mean_peak"] / BW_FORCE[0] - 1.0) <= BW_FORCE_TOL,
-            "force_without": abs(n["force_mean_peak"] / BW_FORCE[1] - 1.0) <= BW_FORCE_TOL,
+            "force_with": abs(force_peak(a) / BW_FORCE[0] - 1.0) <= BW_FORCE_TOL,
+            "force_without": abs(force_peak(n) / BW_FORCE[1] - 1.0) <= BW_FORCE_TOL,
             "variation_with": a["height_variation_2m"] <= BW_VARIATION_WITH,
             "variation_without": n["height_variation_2m"] >= BW_VARIATION_WITHOUT}
+
+
+def paper_criteria(rec: dict) -> dict:
+    """The paper's case at the paper's dp: its numbers within the paper's tolerances, and the
+    paddle's reading and drift as well."""
+    a = rec["absorbing"]
+    return {**breakwater_criteria(rec), "paddle_reading": abs(a["Kr_paddle"] - BW_PADDLE) <= BW_PADDLE_TOL,
+            "drift": abs(a["paddle_mean_x"]) <= BW_DRIFT}
 
 
 def _whole_wave_variation(stats) -> float:
@@ -360,9 +403,9 @@ def second_order(dp: float, threads: int, case: SecondOrderCase, control: str = 
     """The first- and second-order pair of one case; ``control`` is the paddle's ("none": a
     plain piston; "absorbing": the flume's set-up, whose target then holds the bound
     harmonic with second-order generation and not with first-order)."""
+    from pysph_driver import waves
     from pysph_driver.analysis import second_harmonics
     from pysph_driver.output import RunFile
-    from pysph_driver import waves
     sys.path.insert(0, str(REPO / "tests"))
     from test_flume_waves import flat_flume
     out: dict = {"case": case.name, "height": case.height, "period": case.period, "dp": dp,
@@ -467,23 +510,8 @@ def overtopping(dp: float, threads: int) -> dict:
             "wall_s": wall}
 
 
-IRR_HS, IRR_TP = 0.08, 1.3
-IRR_SEP = (0.6, 0.79, 1.05)          # Mansard & Funke: x12 = L/10, x13 = L/4 at Tp
-IRR_RAMP = 2 * IRR_TP
-IRR_REPEAT = 15 * IRR_TP             # 19.5 s: 1/Tp is the 15th harmonic, so the peak is on a Fourier bin
-IRR_LENGTH = 8.0                     # the wall's reflection of the last waves takes 13 s back to the gauges
 IRR_ALONG = (2.0, 4.0, 6.0, 7.5)     # the wave height along the flume (damping), not analysed for the criteria
 IRR_WALLS = ("repulsive", "dynamic", "extrapolated")   # the walls the wall flume is run with
-# The absorption is also read over the first-order band: Mansard & Funke's separation is
-# linear, and above 1.5 fp the bound second harmonics (2 fp, travelling with their
-# primaries) outweigh the free waves in both directions.
-IRR_FIRST_ORDER = (0.5, 1.5)
-# A gauge array for the absorption measure (`--irr-array`): every 0.025 m over the
-# span of the three separation gauges, which keeps the windows of irregular_windows(), and
-# 0.79 m.  The least-squares separation over 20 gauges instead of 3 lowers the floor its
-# residual puts on each direction (0.55-0.64 mm with three gauges, 8-9 % of the arriving
-# wave: tools/irregular_floor.py); the gauges do not change the run.
-IRR_ARRAY = tuple(sorted({round(0.6 + 0.025 * i, 3) for i in range(19)} | {0.79}))
 # The absorbing paddle's variants: run-name tag, record-key tag, case setting, label.
 # The SPH paddle's wave at its absorption gauges against linear theory, measured on the run of
 # record irregular_repeats_cubic_gauges4_5to20dp_calibrated_delay_dp0.01 (dp = 0.01 m, cubic
@@ -506,33 +534,6 @@ def _absorber(r: dict) -> str:
     return r.get("absorber") or ("delay" if r.get("absorber_delay") else "long_wave")
 
 
-def _group_velocity(f: float) -> float:
-    from pysph_driver import waves
-    k = float(waves.wavenumber(1.0 / f, D))
-    return 2 * math.pi * f / k * 0.5 * (1 + 2 * k * D / math.sinh(2 * k * D))
-
-
-def irregular_windows() -> dict:
-    """The analysis windows of the wall flume, from the group velocities in the band.
-
-    Generation: one repeat period, from when the ramp is over and the slowest component of
-    the band (3/Tp) has passed the last separation gauge.  Absorption: the target stops at
-    the end of that window (tanh ramp-down of 2 Tp); from when the components up to 2/Tp
-    generated until then have passed the gauges (above 2/Tp the spectrum holds 2 % of the
-    energy) to when the wall's reflection of the last waves at the peak has come back, every
-    wave moving away from the paddle is its reflection of the waves the wall sends back,
-    which reach it for the first time.
-    """
-    x_last, x_first = max(IRR_SEP), min(IRR_SEP)
-    t0 = math.ceil(10 * (IRR_RAMP + x_last / _group_velocity(3.0 / IRR_TP))) / 10
-    stop = t0 + IRR_REPEAT
-    a0 = stop + IRR_RAMP + x_last / _group_velocity(2.0 / IRR_TP)
-    a1 = stop + (2 * IRR_LENGTH - x_first) / _group_velocity(1.0 / IRR_TP)
-    return {"generation": (t0, stop), "stop_time": stop,
-            "absorption": (math.floor(10 * a0 + 1) / 10, math.floor(10 * a1) / 10),
-            "t_end": math.ceil(a1) + 0.5}
-
-
 IRR_KERNELS = ("quadratic", "cubic")   # the paper's kernel; the cubic spline follows linear dispersion (methods.md 2)
 # The absorption measured over whole repeat periods (`--only irregular_absorption`).  In
 # the design above the absorption window is 8.5 s of a 19.5 s repeat period: the arriving
@@ -547,12 +548,6 @@ IRR_GAUGE = 5.0    # the absorbing paddle's gauge, dp in front of it: the case's
 IRR_GAUGE_SPACING = 5.0   # a strip of absorption gauges (`--irr-gauge-count`): the case's paddle.gauge_spacing
 IRR_SHORT = {"repeat": 5 * IRR_TP, "stop": 14.0, "starts": tuple(round(19.0 + 0.1 * i, 1) for i in range(11)),
              "t_end": 26.6}
-
-
-def wall_flume_wave(repeat: float = IRR_REPEAT, hs: float = IRR_HS):
-    """The wall flume's target sea: JONSWAP (gamma 3.3), seed 1, the ramp of IRR_RAMP."""
-    from pysph_driver import waves
-    return waves.IrregularWave(hs=hs, tp=IRR_TP, depth=D, seed=1, ramp_duration=IRR_RAMP, repeat_period=repeat)
 
 
 def _kernel_tag(kernel: str) -> str:
@@ -797,6 +792,7 @@ def irregular_short(dp: float, threads: int, absorber: str = "delay", kernel: st
     from pysph_driver.paddle import StoppedWave
     sys.path.insert(0, str(REPO / "tools"))
     import irregular_synthetic as syn
+
     from pysph_driver.analysis import calibration_gains
     wave = wall_flume_wave(IRR_SHORT["repeat"], hs)
     gains = None
@@ -928,7 +924,7 @@ def _short_generation_window() -> tuple:
     before the target stops and before the wall's reflection of 0.5 fp is back at the gauges."""
     t0 = irregular_windows()["generation"][0]
     window = (t0, round(t0 + IRR_SHORT["repeat"], 6))
-    back = IRR_RAMP + (2 * IRR_LENGTH - max(IRR_SEP)) / _group_velocity(IRR_FIRST_ORDER[0] / IRR_TP)
+    back = IRR_RAMP + (2 * IRR_LENGTH - max(IRR_SEP)) / group_velocity(IRR_FIRST_ORDER[0] / IRR_TP)
     if window[1] > min(IRR_SHORT["stop"], back):
         raise RuntimeError(f"the generation window {window} runs past the stop or the reflection ({back:.1f} s)")
     return window
@@ -995,8 +991,9 @@ def irregular_calibrated(dp: float, threads: int, boundary: str = "repulsive", a
 
 
 def irregular_figure(r: dict) -> None:
-    from pysph_driver.output import RunFile
     import matplotlib
+
+    from pysph_driver.output import RunFile
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     g, a = r["generation"], r["absorption"]
@@ -1187,11 +1184,19 @@ def store_records(results: dict, gen: dict | None = None, bw: dict | None = None
         results["dam_break"] = dam
     if gen is not None:
         results["generation"] = gen
+    # the paper's breakwater: kept per dp; "breakwater" is the finest, whose analysis table
+    # and figures the report shows
+    if "breakwater" in results:
+        results.setdefault(f"breakwater_dp{results['breakwater']['dp']:g}", results["breakwater"])
     if bw is not None:
-        results["breakwater"] = {k: v for k, v in bw.items() if k != "table"}
-        table = REPORT.parent / REPORT.stem / "breakwater_table.txt"
-        table.parent.mkdir(parents=True, exist_ok=True)
-        table.write_text(bw["table"])
+        results[f"breakwater_dp{bw['dp']:g}"] = {k: v for k, v in bw.items() if k != "table"}
+        if "table" in bw:
+            table = REPORT.parent / REPORT.stem / "breakwater_table.txt"
+            table.parent.mkdir(parents=True, exist_ok=True)
+            table.write_text(bw["table"])
+    finest = _dp_keys(results, "breakwater_dp")
+    if finest:
+        results["breakwater"] = results[finest[0]]
     for rec in so or []:                # kept per case, control and dp
         results[f"{so_prefix(rec['case'], rec['control'])}_dp{rec['dp']:g}"] = rec
     # overtopping: kept per dp; "overtopping" is the finest
@@ -1393,56 +1398,102 @@ BREAKWATER_FIGURES = ("fig4_paddle_eta.png", "fig5_paddle_position.png", "fig6_f
                       "fig11_force_with_without_absorption.png")
 
 
+PAPER_DP = 0.00397
+
+
+def _bw_cells(recs: list, fn, fmt: str) -> list:
+    """One table cell per record: "with / without absorption"."""
+    out = []
+    for r in recs:
+        v = [fn(r[c]) for c in ("absorbing", "none")]
+        out.append(" / ".join("n/a" if x is None or not math.isfinite(x) else format(x, fmt) for x in v))
+    return out
+
+
 def _sec_breakwater(res: dict) -> _Section | None:
-    b = res.get("breakwater")
-    if not b:
+    keys = _dp_keys(res, "breakwater_dp") or (["breakwater"] if "breakwater" in res else [])
+    if not keys:
         return None
-    a, n = b["absorbing"], b["none"]
-    w = b.get("window") or ("default",)
+    recs = [res[k] for k in reversed(keys)]          # coarsest first, as the table reads
+    fin = recs[-1]
+    w = fin.get("window") or ("default",)
     lines = ["`cases/breakwater.toml`, after Didier & Neves (2012): regular waves H = 0.10 m, T = 1.3 s in "
              "d = 0.266 m over a 1:3 berm to an impermeable vertical wall at x = 4.36 m; quadratic kernel, "
-             "laminar + SPS viscosity, repulsive walls, Shepard filter near the structure only. "
-             f"dp = {b['dp']:g} m for {b['tmax']:g} s, once with the absorbing paddle and once with a plain "
-             f"piston; analysis window {'-'.join(f'{v:g}' for v in w)} s. The paper: dp = 3.97 mm, 40 s. "
-             "Kr is Mansard & Funke's on the gauges in front of the structure; the force is the horizontal "
-             "force per metre of wall. The absorbing paddle's start-up ramp and gauge distance, measured: "
-             "[paddle_setup.md](validation/paddle_setup.md).", "",
-             f"Command: `python tools/validate.py --only breakwater --dp {b['dp']:g} --tmax {b['tmax']:g}`.", "",
-             "| quantity | with absorption | without | Didier & Neves (with / without) |", "|---|---|---|---|",
-             f"| reflection coefficient, Mansard & Funke | {a['Kr_MF']:.3f} | {n['Kr_MF']:.3f} | 0.47 / - |",
-             f"| reflected / incident amplitude at the paddle | {a['Kr_paddle']:.3f} | {n['Kr_paddle']:.3f} | 0.42 / - |",
-             f"| wave-height variation at x = 2 m | {a['height_variation_2m']:.4f} m | {n['height_variation_2m']:.4f} m "
-             "| 0.004 / 0.023 m |",
-             *([f"| the same over whole waves (period above 0.75 T) | {a['height_variation_2m_whole']:.4f} m | "
-                f"{n['height_variation_2m_whole']:.4f} m | |"] if "height_variation_2m_whole" in a else []),
-             f"| mean wave height at x = 2 m | {a['H_mean_2m']:.4f} m | {n['H_mean_2m']:.4f} m | |",
-             f"| wall force, mean per-wave peak | {a['force_mean_peak']:.0f} N/m | {n['force_mean_peak']:.0f} N/m "
-             "| about 130 / 320 N/m |",
-             f"| wall force, maximum | {a['force_max']:.0f} N/m | {n['force_max']:.0f} N/m | |",
-             f"| mean paddle position (drift) | {1000 * a['paddle_mean_x']:+.1f} mm | {1000 * n['paddle_mean_x']:+.1f} mm | |",
-             f"| mean free surface at the paddle gauge | {a['mean_eta_paddle']:.4f} m | {n['mean_eta_paddle']:.4f} m "
-             "| 0.001 m |", "",
-             "With absorption the wall force is close to the paper's. Without it the build-up in front of the "
-             f"wall is much smaller than the paper's ({n['force_mean_peak']:.0f} against about 320 N/m): at this "
-             "dp the flume damps the re-reflected waves on their extra trips along it. The absorbing paddle "
-             f"drifts by {1000 * a['paddle_mean_x']:+.0f} mm on average (no drift correction, as in the paper; "
-             "`paddle.drift_correction` pulls it back). The paper's dp (about 70,000 particles) has not been run.",
-             *(["", f"At x = 2 m the zero down-crossing analysis finds {a['split_waves_2m']} waves of about T/2 with "
-                f"absorption and {n['split_waves_2m']} without: where the second harmonic of the partial standing wave "
-                "takes a crest below the mean level, one wave is counted as two low ones, and they set the height "
-                "variation of the first row; the second row leaves them out."] if a.get("split_waves_2m") or n.get("split_waves_2m") else []),
-             "",
-             "Figures (numbered as the paper's): " + ", ".join(_fig(f) for f in BREAKWATER_FIGURES) + ". Full "
-             "analysis table: [breakwater_table.txt](validation/breakwater_table.txt).", ""]
-    return _Section("Breakwater (Didier & Neves 2012)", lines + _provenance_block(res, ["breakwater"]),
-                    [("Breakwater", "Kr (Mansard & Funke), with absorption", f"{a['Kr_MF']:.3f}", "paper: 0.47", None, b),
-                     ("Breakwater", "wall force, mean peak, with / without absorption",
-                      f"{a['force_mean_peak']:.0f} / {n['force_mean_peak']:.0f} N/m", "paper: about 130 / 320 N/m", None, b),
-                     ("Breakwater", "wave-height variation at 2 m, with / without",
-                      f"{a['height_variation_2m']:.4f} / {n['height_variation_2m']:.4f} m"
-                      + (f" (whole waves: {a['height_variation_2m_whole']:.4f} / {n['height_variation_2m_whole']:.4f} m)"
-                         if "height_variation_2m_whole" in a else ""), "paper: 0.004 / 0.023 m", None, b)],
-                    ["breakwater"])
+             "laminar + SPS viscosity, repulsive walls, Shepard filter near the structure only, as the paper. "
+             f"Each dp for {fin['tmax']:g} s, once with the absorbing paddle and once with a plain piston; "
+             f"analysis window {'-'.join(f'{v:g}' for v in w)} s (the paper: the paddle's motion is regular after "
+             "about 15 s). The paper: dp = 3.97 mm, 40 s. Kr is Mansard & Funke's on the gauges at 1.5, 1.69 and "
+             "1.95 m; the paddle's own reading is a_R / (H/2), a_R from the rms of eta_R; the force is the "
+             "horizontal force per metre of wall, its per-wave peaks over every step where the run recorded "
+             "them (else over the probe samples, every 0.01 s). The absorbing paddle's start-up ramp and gauge "
+             "distance, measured: [paddle_setup.md](validation/paddle_setup.md).", "",
+             "Commands: " + "; ".join(f"`python tools/validate.py --only breakwater --dp {r['dp']:g} "
+                                      f"--tmax {r['tmax']:g}`" for r in recs) + ".", "",
+             "Each cell: with absorption / without.", "",
+             "| quantity | Didier & Neves | " + " | ".join(f"dp = {r['dp']:g} m" for r in recs) + " |",
+             "|---|---|" + "---|" * len(recs)]
+
+    def row(label, paper, fn, fmt):
+        lines.append(f"| {label} | {paper} | " + " | ".join(_bw_cells(recs, fn, fmt)) + " |")
+    row("reflection coefficient, Mansard & Funke", "0.47 / -", lambda x: x["Kr_MF"], ".3f")
+    row("the paddle's reading a_R / (H/2)", "0.42 / -", lambda x: x["Kr_paddle"], ".3f")
+    row("incident height at the separation gauges (m)", "", lambda x: x["H_incident"], ".4f")
+    row("wall force, mean per-wave peak (N/m)", "about 130 / 320", force_peak, ".0f")
+    row("the same over the probe samples only (N/m)", "", lambda x: x["force_mean_peak"], ".0f")
+    row("wall force, largest (N/m)", "", lambda x: x.get("force_max_steps") if math.isfinite(
+        x.get("force_max_steps", math.nan)) else x["force_max"], ".0f")
+    row("wave-height variation at x = 2 m (m)", "0.004 / 0.023", lambda x: x["height_variation_2m"], ".4f")
+    row("the same over whole waves, period above 0.75 T (m)", "",
+        lambda x: x.get("height_variation_2m_whole", math.nan), ".4f")
+    row("mean wave height at x = 2 m (m)", "", lambda x: x["H_mean_2m"], ".4f")
+    row("mean paddle position (mm)", "", lambda x: 1000 * x["paddle_mean_x"], "+.1f")
+    row("mean free surface at the paddle gauge (mm)", "1", lambda x: 1000 * x["mean_eta_paddle"], ".1f")
+    lines += ["", "Figures (numbered as the paper's, from dp = " f"{fin['dp']:g} m): "
+              + ", ".join(_fig(f) for f in BREAKWATER_FIGURES) + ". Full analysis table at that dp: "
+              "[breakwater_table.txt](validation/breakwater_table.txt).", ""]
+    summary = []
+    a, n = fin["absorbing"], fin["none"]
+    at_paper = abs(fin["dp"] - PAPER_DP) < 1e-9
+    crit = paper_criteria(fin) if at_paper else None
+    if crit is not None:
+        names = {"Kr": f"Kr {BW_KR} +- {BW_KR_TOL}", "paddle_reading": f"paddle reading {BW_PADDLE} +- {BW_PADDLE_TOL}",
+                 "force_with": f"force with absorption within {BW_FORCE_TOL * 100:.0f} % of {BW_FORCE[0]:.0f} N/m",
+                 "force_without": f"force without within {BW_FORCE_TOL * 100:.0f} % of {BW_FORCE[1]:.0f} N/m",
+                 "variation_with": f"height variation with absorption at most {BW_VARIATION_WITH} m",
+                 "variation_without": f"height variation without at least {BW_VARIATION_WITHOUT} m",
+                 "drift": f"mean paddle position within {1000 * BW_DRIFT:g} mm"}
+        met = [names[k] for k, v in crit.items() if v]
+        missed = [names[k] for k, v in crit.items() if not v]
+        lines += [f"At the paper's dp, against the paper's results: met - {'; '.join(met) or 'none'}; "
+                  f"not met - {'; '.join(missed) or 'none'}.", ""]
+    if len(recs) >= 2:
+        p, q = recs[-2], recs[-1]
+        changes = []
+        for label, fn in (("Kr", lambda x: x["Kr_MF"]), ("mean force peak", force_peak),
+                          ("incident height", lambda x: x["H_incident"])):
+            for c in ("absorbing", "none"):
+                if label == "Kr" and c == "none":
+                    continue
+                changes.append((f"{label} {'with' if c == 'absorbing' else 'without'}",
+                                fn(q[c]) / fn(p[c]) - 1.0))
+        ok = all(abs(v) < BW_CONVERGED for _, v in changes)
+        lines += [f"From dp = {p['dp']:g} to {q['dp']:g} m: " + ", ".join(f"{k} {_pct(v, 1, True)}" for k, v in changes)
+                  + f"; {'all' if ok else 'not all'} within {BW_CONVERGED * 100:.0f} %.", ""]
+        summary.append(("Breakwater", f"convergence, dp = {p['dp']:g} to {q['dp']:g} m: Kr, force peak, incident H",
+                        f"largest change {_pct(max(abs(v) for _, v in changes), 1)}",
+                        f"within {BW_CONVERGED * 100:.0f} %", ok, q))
+    summary = [("Breakwater", f"dp = {fin['dp']:g} m: Kr (Mansard & Funke) / paddle reading, with absorption",
+                f"{a['Kr_MF']:.3f} / {a['Kr_paddle']:.3f}", "paper: 0.47 / 0.42",
+                None if crit is None else crit["Kr"] and crit["paddle_reading"], fin),
+               ("Breakwater", f"dp = {fin['dp']:g} m: wall force, mean peak, with / without absorption",
+                f"{force_peak(a):.0f} / {force_peak(n):.0f} N/m", "paper: about 130 / 320 N/m",
+                None if crit is None else crit["force_with"] and crit["force_without"], fin),
+               ("Breakwater", f"dp = {fin['dp']:g} m: wave-height variation at 2 m, with / without",
+                f"{a['height_variation_2m']:.4f} / {n['height_variation_2m']:.4f} m", "paper: 0.004 / 0.023 m",
+                None if crit is None else crit["variation_with"] and crit["variation_without"], fin),
+               *summary]
+    return _Section("Breakwater (Didier & Neves 2012)", lines + _provenance_block(res, list(reversed(keys))),
+                    summary, list(dict.fromkeys(keys + ["breakwater"])))
 
 
 def _so_keys(res: dict) -> list:
@@ -1772,7 +1823,7 @@ def _config_text(c: dict) -> str:
 
 
 def _dp_keys(res: dict, prefix: str) -> list:
-    """The keys of the records kept per dp under prefix, coarsest first."""
+    """The keys of the records kept per dp under prefix, finest first."""
     return sorted((k for k in res if k.startswith(prefix)), key=lambda k: res[k]["dp"])
 
 
@@ -1887,7 +1938,7 @@ def _sec_breakwater_recommended(res: dict) -> _Section | None:
                   "| quantity | with absorption | without | criterion (with / without) | met |", "|---|---|---|---|---|",
                   f"| reflection coefficient, Mansard & Funke | {a['Kr_MF']:.3f} | {n['Kr_MF']:.3f} | "
                   f"{BW_KR} +- {BW_KR_TOL} / - | {_yes(c['Kr'])} |",
-                  f"| wall force, mean per-wave peak | {a['force_mean_peak']:.0f} N/m | {n['force_mean_peak']:.0f} N/m | "
+                  f"| wall force, mean per-wave peak | {force_peak(a):.0f} N/m | {force_peak(n):.0f} N/m | "
                   f"{BW_FORCE[0]:.0f} / {BW_FORCE[1]:.0f} N/m +- {BW_FORCE_TOL * 100:.0f} % | "
                   f"{_yes(c['force_with'])} / {_yes(c['force_without'])} |",
                   f"| the same after a 0.1 s running mean (the impacts, 10-30 ms long, smoothed out) | "
@@ -1904,7 +1955,7 @@ def _sec_breakwater_recommended(res: dict) -> _Section | None:
                   f"{1000 * n['paddle_mean_x']:+.1f} mm | | |", ""]
         summary.append(("Breakwater, recommended set-up", f"dp = {b['dp']:g} m: Kr, wall force with / without, "
                         "height variation with / without",
-                        f"{a['Kr_MF']:.3f}; {a['force_mean_peak']:.0f} / {n['force_mean_peak']:.0f} N/m; "
+                        f"{a['Kr_MF']:.3f}; {force_peak(a):.0f} / {force_peak(n):.0f} N/m; "
                         f"{a['height_variation_2m']:.4f} / {n['height_variation_2m']:.4f} m",
                         "the paper's tolerances", all(c.values()), b))
     return _Section("Breakwater with the recommended set-up", lines + _provenance_block(res, keys), summary, keys)
@@ -2050,7 +2101,10 @@ def main(argv: list[str] | None = None) -> int:
         made["gen"]["provenance"] = _provenance("generation")
     if args.only in (None, "breakwater"):
         print("breakwater:")
-        made["bw"] = breakwater(args.dp, args.tmax, args.threads)
+        # the paper's figures and the full table from the finest dp on record
+        kept = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+        dps = [v["dp"] for k, v in kept.items() if k.startswith("breakwater_dp") or k == "breakwater"]
+        made["bw"] = breakwater(args.dp, args.tmax, args.threads, figures=args.dp <= min(dps, default=args.dp))
         made["bw"]["provenance"] = _provenance("breakwater")
     if args.only in (None, "second_order"):
         made["so"] = []
