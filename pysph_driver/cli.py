@@ -230,6 +230,7 @@ def _usable_output(out: Path) -> None:
 
 
 def _cmd_run(args) -> int:
+    cores = _thread_policy(args.threads)           # before the core loads
     overrides = list(args.set)
     if args.tmax is not None:
         overrides.append(f"time.t_end={args.tmax!r}")
@@ -280,7 +281,7 @@ def _cmd_run(args) -> int:
         log.info("%s: %d particles (%d fluid), dp = %g m, h = %.4g m, c0 = %.3g m/s, %d thread(s); output %s",
                  case.name, run.particles.n, run.particles.n_fluid, case.particles.dp, case.h, case.c0,
                  run.engine.threads(), out)
-    warn_if_busy(run.engine.threads())
+    warn_if_busy(run.engine.threads(), cores)
     _stop_on_signals(run)
     result = run.run()
     if progress is not None:
@@ -475,6 +476,7 @@ def _cmd_animate(args) -> int:
 def _cmd_sweep(args) -> int:
     """The summary table on stdout, one line per finished run on stderr; exit status 0 if
     every run completed, 3 if some went unstable or were interrupted, 1 if some failed."""
+    _thread_policy()
     from .sweep import format_table, parse_vary, run_sweep
     overrides = list(args.set)
     if args.tmax is not None:
@@ -504,6 +506,7 @@ def _sigterm_interrupts() -> None:
 
 
 def _cmd_bench(args) -> int:
+    _thread_policy()
     if args.run:
         from .bench import run_main
         overrides = list(args.set)
@@ -556,26 +559,30 @@ def _free_cores() -> tuple[float, float, int] | None:
     return cores - busy, busy, cores
 
 
-def _thread_policy(threads: int | None = None) -> None:
+def _thread_policy(threads: int | None = None) -> tuple[float, float, int] | None:
     """OpenMP threads that sleep while they wait (OMP_WAIT_POLICY=passive) when the load at
     the start leaves fewer free cores than threads, unless the user chose a policy.  On a
     busy core, threads that spin for their partners collapse a run (breakwater, dp = 0.01 m,
     2 threads beside a busy loop on one of 2 cores: 0.84 us per particle-step spinning, 0.37
     sleeping); on free cores spinning is faster (0.24 against 0.29), so it stays OpenMP's
-    default there.  Read by the OpenMP runtime when the core is loaded, after this."""
+    default there.  Read by the OpenMP runtime when the core is loaded, after this.  Called
+    by the commands that run the core, before it loads; returns the cores measured (for
+    warn_if_busy), None when nothing was measured."""
     if "OMP_WAIT_POLICY" in os.environ:
-        return
+        return None
     n = threads or int(os.environ.get("OMP_NUM_THREADS", "0") or 0) or (os.cpu_count() or 1)
     if n < 2:
-        return
+        return None
     free = _free_cores()
     if free is not None and n > max(free[0], 0.0) + 0.5:
         os.environ["OMP_WAIT_POLICY"] = "passive"
+    return free
 
 
-def warn_if_busy(threads: int) -> None:
-    """One line when the machine's load leaves fewer free cores than the run's threads."""
-    free = _free_cores()
+def warn_if_busy(threads: int, free: tuple[float, float, int] | None = None) -> None:
+    """One line when the machine's load leaves fewer free cores than the run's threads
+    (`free`: the cores _thread_policy measured; measured here when not given)."""
+    free = free if free is not None else _free_cores()
     if free is None:
         return
     free, load, cores = free
@@ -593,8 +600,6 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         if getattr(args, "verbose", False):
             logging.getLogger().setLevel(logging.DEBUG)
-        threads = getattr(args, "threads", None)
-        _thread_policy(threads if isinstance(threads, int) else None)
         if args.command is None:
             parser.print_help()
             return EXIT_INPUT
