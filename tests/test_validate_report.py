@@ -184,3 +184,15 @@ def test_the_committed_breakwater_records_give_the_committed_numbers(tmp_path):
                 got = a[control][name]
                 same = got == value or (math.isnan(got) and math.isnan(value)) or got == pytest.approx(value, rel=1e-9)
                 assert same, (key, control, name, got, value)
+
+
+def test_the_still_water_wall_force_convergence_reads_its_order_and_limit():
+    """A deficit 1 - F/F_h = C dp exactly gives order 1, the hydrostatic force at dp -> 0
+    and the dp of a 2 % deficit; a deficit that does not fall gives no claim."""
+    vr = load_tool("validation_report")
+    still = [(0.01, 1 - 20 * 0.01), (0.0057, 1 - 20 * 0.0057), (0.00397, 1 - 20 * 0.00397)]
+    text = vr.still_force_order(still)
+    assert "dp^1.00" in text and "reads 1.000 of hydrostatic" in text
+    assert "2 % at dp = 1.0 mm" in text and "is 4.0 times" in text
+    assert vr.still_force_order([(0.01, 0.9), (0.005, 0.85)]) == ""
+    assert vr.still_force_order([(0.01, 0.9)]) == ""

@@ -283,6 +283,26 @@ def _paper_misses(rec: dict, crit: dict) -> list[str]:
     return out + [""] if out else []
 
 
+
+def still_force_order(still: list[tuple[float, float]]) -> str:
+    """The still-water wall force's convergence from its two finest dp: the deficit
+    1 - F/F_hydrostatic taken as C dp^p, its observed order p, the force Richardson's
+    extrapolation gives at dp -> 0, and the dp at which the deficit would fall to 2 %."""
+    pts = sorted(still)[:2]
+    if len(pts) < 2:
+        return ""
+    (d2, v2), (d1, v1) = pts
+    e1, e2 = 1.0 - v1, 1.0 - v2
+    if not (e1 > e2 > 0.0):
+        return ""
+    order = math.log(e1 / e2) / math.log(d1 / d2)
+    limit = v2 + (v2 - v1) / ((d1 / d2) ** order - 1.0)
+    d_two = d2 * (0.02 / e2) ** (1.0 / order)
+    return (f" From dp = {d1:g} to {d2:g} m the deficit falls as dp^{order:.2f}; extrapolated to dp -> 0 "
+            f"(Richardson) the force reads {limit:.3f} of hydrostatic, and the deficit would be 2 % at "
+            f"dp = {1000 * d_two:.1f} mm: the wall force converges to the hydrostatic one at first order "
+            f"in dp, and dp = {d2:g} m is {d2 / d_two:.1f} times the dp that would reach 2 %.")
+
 def _sec_breakwater(res: dict) -> _Section | None:
     keys = _dp_keys(res, "breakwater_dp") or (["breakwater"] if "breakwater" in res else [])
     if not keys:
@@ -352,8 +372,8 @@ def _sec_breakwater(res: dict) -> _Section | None:
                   + ", ".join(f"{v:.3f} of rho g h^2 / 2 at dp = {d:g} m" for d, v in still)
                   + " (h over the crest from the level the gauges read at t = 0): the repulsive walls hold the "
                   "water off the crest and the wall by about a particle spacing, so the water pressing on the "
-                  "wall is shallower than the flume's by an amount that falls with dp ([section 9]"
-                  "(#9-still-water-in-the-breakwater-flume) measures it)."]
+                  "wall is shallower than the flume's by an amount that falls with dp."]
+        lines[-1] += still_force_order(still)
     partial = [r for r in recs if r.get("controls")]
     if partial:
         lines += ["", "; ".join(f"At dp = {r['dp']:g} m only the run {' and '.join(_CONTROL_WORDS[c] for c in r['controls'])} "
