@@ -57,6 +57,7 @@ core_sources = files(
   'fortran/sph_neighbours.f90',
   'fortran/sph_boundaries.f90',
   'fortran/sph_mdbc.f90',
+  'fortran/sph_wall_contact.f90',
   'fortran/sph_viscosity.f90',
   'fortran/sph_filter.f90',
   'fortran/sph_integrator.f90',

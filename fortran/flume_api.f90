@@ -13,6 +13,7 @@ module flume_api
   use sph_integrator, only: take_step, refresh_pressure, check_state, rates_now, &
                             last_dt_force, last_dt_sound, n_dropped, verlet_started
   use sph_filter, only: apply_density_filter, filter_setup, filter_memory
+  use sph_wall_contact, only: n_wall_contacts_total
   use sph_gauges, only: free_surface_level, group_forces, point_pressure, overtopping_flux, fluid_volume_beyond
   !$ use omp_lib
   implicit none
@@ -24,6 +25,7 @@ module flume_api
   public :: api_set_threads, api_threads, api_last_error, api_statistics, api_sort
   public :: api_set_zone, api_set_pivot, api_check, api_memory, api_field_count, api_field_name
   public :: api_grid_state, api_grid_restore, api_counters, api_set_counters
+  public :: api_wall_contacts, api_set_wall_contacts
 
   character(len=msg_len), save :: last_error = ''
 
@@ -53,6 +55,7 @@ contains
     end if
     call particles_allocate(n)
     n_dropped = 0
+    n_wall_contacts_total = 0
     verlet_started = .false.
   end subroutine api_allocate
 
@@ -375,6 +378,17 @@ contains
     dtf = last_dt_force
     dts = last_dt_sound
   end subroutine api_counters
+
+  !> Fluid particles put back on a wall's face since the run began (physics.wall_contact).
+  subroutine api_wall_contacts(count)
+    integer, intent(out) :: count
+    count = n_wall_contacts_total
+  end subroutine api_wall_contacts
+
+  subroutine api_set_wall_contacts(count)
+    integer, intent(in) :: count
+    n_wall_contacts_total = count
+  end subroutine api_set_wall_contacts
 
   subroutine api_set_counters(dropped, started, dtf, dts)
     integer, intent(in) :: dropped, started

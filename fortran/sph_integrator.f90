@@ -11,6 +11,7 @@ module sph_integrator
   use sph_boundaries, only: move_groups
   use sph_filter, only: apply_density_filter
   use sph_neighbours, only: grid_needs_sort, grid_sort
+  use sph_wall_contact, only: keep_fluid_out_of_walls
   implicit none
   private
   public :: take_step, refresh_pressure, check_state, rates_now
@@ -48,6 +49,7 @@ contains
     character(len=*), intent(out) :: message
     real(dp) :: dtf1, dts1
     logical :: wall_density
+    integer :: n_back
 
     dt_next = dt
     ! walls of particle layers (dynamic, extrapolated): density updated only every
@@ -110,6 +112,9 @@ contains
     case default
       status = 2; message = 'unknown time-stepping scheme'; return
     end select
+
+    ! the kinematic wall condition on the step's positions (before the checks and the sort)
+    if (cfg%wall_contact .and. cfg%boundary /= BC_REPULSIVE) call keep_fluid_out_of_walls(dt, n_back)
 
     if (cfg%variable_dt) then
       dt_next = min(cfg%cfl * min(last_dt_force, last_dt_sound), cfg%dt_max)

@@ -31,7 +31,7 @@ CONFIG = (
     ("scheme", "time.scheme"), ("filter", "physics.density_filter"), ("filter_every", "physics.filter_every"),
     ("diffusion", "physics.density_diffusion"), ("pair_precision", "physics.precision"),
     ("delta", "physics.delta"), ("verlet_every", "time.verlet_every"), ("dbc_every", "physics.dbc_every"),
-    ("dbc_clamp", "physics.dbc_clamp"), ("wall_slip", "physics.wall_slip"),
+    ("dbc_clamp", "physics.dbc_clamp"), ("wall_contact", "physics.wall_contact"), ("wall_slip", "physics.wall_slip"),
     ("wall_pressure", "physics.wall_pressure"), ("wall_relaxation", "physics.wall_relaxation"),
     ("g", "physics.g"), ("rho_ref", "physics.rho0"), ("gamma", "physics.gamma"),
     ("c0", lambda c: c.c0), ("b", lambda c: c.tait_b), ("h", lambda c: c.h), ("dp_fluid", "particles.dp"),
@@ -275,6 +275,10 @@ class Engine:
         dtf, dts, amax, cmax, _sigma, sorts, dropped = self._api.api_statistics()
         return StepStats(dtf, dts, amax, cmax, sorts, dropped)
 
+    def wall_contacts(self) -> int:
+        """Fluid particles put back on a wall's face since the run began (physics.wall_contact)."""
+        return int(self._api.api_wall_contacts())
+
     def threads(self) -> int:
         return int(self._api.api_threads())
 
@@ -328,11 +332,13 @@ class Engine:
         dropped, started, dtf, dts = self._api.api_counters()
         st = self.statistics()
         return {"dropped": int(dropped), "verlet_started": int(started), "dt_force": float(dtf),
-                "dt_sound": float(dts), "sorts": int(st.sorts), "wall_seconds": self.wall_seconds}
+                "dt_sound": float(dts), "sorts": int(st.sorts), "wall_seconds": self.wall_seconds,
+                "wall_contacts": self.wall_contacts()}
 
     def set_counters(self, c: dict) -> None:
         self._api.api_set_counters(int(c["dropped"]), int(c["verlet_started"]),
                                    float(c["dt_force"]), float(c["dt_sound"]))
+        self._api.api_set_wall_contacts(int(c.get("wall_contacts", 0)))
         self.wall_seconds = float(c.get("wall_seconds", 0.0))
 
     def snapshot(self, fields=("x", "z", "u", "w", "rho", "p", "kind")) -> dict[str, np.ndarray]:

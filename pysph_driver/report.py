@@ -88,6 +88,8 @@ def _rows(ra: RunAnalysis, paper: bool) -> list[Row]:
         add(S, "wall time [s]", float(rd.info["wall_time"]), ".4g")
     if "dropped" in rd.info:
         add(S, "dropped particles", int(rd.info["dropped"]))
+    if int(rd.info.get("wall_contacts", 0)):
+        add(S, "fluid particles put back on a wall's face", int(rd.info["wall_contacts"]))
     wv = case.wave
     add(S, "target wave", f"{wv.type} H = {rd.height:g} m, T = {rd.period:g} s, ramp {wv.ramp:g} s")
     add(S, "analysis window [s]", f"{ra.window[0]:.3f}-{ra.window[1]:.3f}" if ra.window else None)

@@ -379,9 +379,13 @@ class Run:
                 "engine_seconds": self.engine.wall_seconds, "dropped": stats.dropped,
                 "sorts": stats.sorts, "threads": self.engine.threads(),
                 "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", "OpenMP's default"),
-                "inside_solids_max": self.probes.inside_solids_max})
+                "inside_solids_max": self.probes.inside_solids_max,
+                "wall_contacts": self.engine.wall_contacts()})
         if self.probes.inside_solids_max:
             log.warning("%d fluid particles at most were inside a solid (bed, end walls or paddle): "
                         "the walls leak (run.h5 /monitors)", self.probes.inside_solids_max)
+        if self.case.physics.wall_contact:
+            log.info("the walls put back %d fluid particles that had crossed a face (physics.wall_contact)",
+                     self.engine.wall_contacts())
         log.info("%s", self.probes.monitor_summary())
         return RunOutcome(status, message, self.engine.step_number, self.engine.time, wall, self.out_dir, self)

@@ -267,3 +267,54 @@ def test_still_water_tank_with_the_recommended_setup():
     levels = e.free_surface(np.linspace(0.1, 0.9, 17))
     assert np.all(np.isfinite(levels))
     assert levels.max() - levels.min() < 0.5 * dp
+
+
+def _one_step_with_three_particles_in_the_walls(contact: bool):
+    """The mDBC still-water tank with three fluid particles moved into the walls (one a tenth
+    of a spacing under the bed's face moving into it at 0.5 m/s, one a tenth of a spacing
+    behind the right wall's face moving into it at 0.3 m/s, one half a spacing under the bed's
+    face), one step: the engine, the three particles' indices, the face, the step, their mass."""
+    case = case_from_text(still_water_case("mdbc", dp=0.02, t_end=1.0,
+                                           extra=f"wall_contact = {'true' if contact else 'false'}"))
+    from pysph_driver.geometry import face_offset
+    run = Run(case, threads=1)
+    e = run.engine
+    s = case.particles.dp
+    face = face_offset(case)                # the bed's face above z = 0, the wall's left of x = 1
+    f = np.flatnonzero(e.kind == 0)
+    bed = f[np.argmin(np.abs(e.x[f] - 0.5) + e.z[f])]                # on the bottom row, mid-tank
+    wall = f[np.argmin(np.abs(e.x[f] - 1.0) + np.abs(e.z[f] - 0.25))]  # beside the right wall
+    deep = f[np.argmin(np.abs(e.x[f] - 0.3) + e.z[f])]
+    e.z[bed], e.w[bed] = face - 0.1 * s, -0.5
+    e.x[wall], e.u[wall] = 1.0 - face + 0.1 * s, 0.3
+    e.z[deep] = face - 0.5 * s
+    tag = {name: int(e.ids[i]) for name, i in (("bed", bed), ("wall", wall), ("deep", deep))}
+    e.sort()                                # the arrays are re-ordered: find the three by id
+    dt = e.initial_dt()
+    e.step(dt)
+    bed, wall, deep = (int(np.flatnonzero(e.ids == tag[k])[0]) for k in ("bed", "wall", "deep"))
+    return e, (bed, wall, deep), face, s, dt, float(e.mass[bed])
+
+
+def test_wall_contact_puts_back_fluid_that_crossed_a_face():
+    """physics.wall_contact over mDBC walls: the particles a tenth of a spacing behind the
+    bed's and the right wall's faces are on the face after one step, their velocity into the
+    wall taken out, counted, and the momentum they gave up is on the walls' recorded force
+    (m u_n / dt, against the same step without the option); the particle half a spacing in
+    (deeper than a step can carry one) is left where it is.  Without the option the first two
+    stay behind the faces and nothing is counted."""
+    e0, (bed0, wall0, _), face, s, dt, m = _one_step_with_three_particles_in_the_walls(False)
+    assert e0.z[bed0] < face - 0.05 * s and e0.x[wall0] > 1.0 - face + 0.05 * s
+    assert e0.wall_contacts() == 0
+    w_in, u_in = float(e0.w[bed0]), float(e0.u[wall0])         # still closing on the walls
+    b = e0.kind != 0
+    fx0, fz0 = float(e0.ps.fx[b].sum()), float(e0.ps.fz[b].sum())
+    e, (bed, wall, deep), face, s, dt, m = _one_step_with_three_particles_in_the_walls(True)
+    assert e.z[bed] >= face - 1e-9 and e.w[bed] >= -1e-9, (e.z[bed] - face, e.w[bed])
+    assert e.x[wall] <= 1.0 - face + 1e-9 and e.u[wall] <= 1e-9, (e.x[wall] - 1.0 + face, e.u[wall])
+    assert e.wall_contacts() == 2
+    assert e.z[deep] < face - 0.4 * s
+    b = e.kind != 0
+    # the bed is pushed down by m |w| / dt, the right wall to the right by m u / dt
+    assert float(e.ps.fz[b].sum()) - fz0 == pytest.approx(m * w_in / dt, rel=0.05)
+    assert float(e.ps.fx[b].sum()) - fx0 == pytest.approx(m * u_in / dt, rel=0.05)
