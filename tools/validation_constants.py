@@ -311,6 +311,9 @@ BREAKWATER_FIGURES = ("fig4_paddle_eta.png", "fig5_paddle_position.png", "fig6_f
 
 
 PAPER_DP = 0.00397
+# where the breakwater's particle-snapshot figures (Fig. 9) come from when the finest pair is
+# remade from records without snapshots
+SNAPSHOT_FIGURES_FROM = "the runs at dp = 0.01 m of commit c4d5452"
 
 
 IRR_RECOMMENDED = "irregular_repeats_cubic_gauges4_5to20dp_calibrated_measured_dp0.0085"

@@ -45,6 +45,7 @@ from validation_constants import (  # noqa: E402
     IRR_SHORT,
     PAPER_DP,
     REPORT,
+    SNAPSHOT_FIGURES_FROM,
     SO_CASES,
     SOAK_DRIFT,
     SOAK_LAST,
@@ -386,9 +387,17 @@ def _sec_breakwater(res: dict) -> _Section | None:
             lines += ["", f"Figures at dp = {r['dp']:g} m, {' and '.join(_CONTROL_WORDS[c] for c in r['controls'])} "
                       "(numbered as the paper's): "
                       + ", ".join(_fig(f"dp{r['dp']:g}/{f}", f) for f in r["figures"]) + "."]
+    # a pair remade from committed records (no snapshots) redraws all but Fig. 9, which stays
+    # from the runs that kept snapshots
+    own = [f for f in BREAKWATER_FIGURES if f in figs.get("figures", BREAKWATER_FIGURES)]
+    kept = [f for f in BREAKWATER_FIGURES if f not in own]
     lines += ["", "Figures (numbered as the paper's, from dp = " f"{figs['dp']:g} m): "
-              + ", ".join(_fig(f) for f in BREAKWATER_FIGURES) + ". Full analysis table at that dp: "
-              "[breakwater_table.txt](validation/breakwater_table.txt).", ""]
+              + ", ".join(_fig(f) for f in own) + ". Full analysis table at that dp: "
+              "[breakwater_table.txt](validation/breakwater_table.txt)."]
+    if kept:
+        lines += ["", f"From {SNAPSHOT_FIGURES_FROM} (the committed records keep no particle snapshots to draw "
+                  "them at a finer dp): " + ", ".join(_fig(f) for f in kept) + "."]
+    lines += [""]
     summary = []
     a = fin["absorbing"]
     at_paper = abs(fin["dp"] - PAPER_DP) < 1e-9

@@ -30,6 +30,7 @@ from flume_designs import (  # noqa: E402
     wall_flume_wave,
 )
 from validation_constants import (  # noqa: E402
+    BREAKWATER_FIGURES,
     DAM_BREAK_CHECKS,
     DAM_BREAK_DECK,
     DAM_BREAK_REF,
@@ -310,7 +311,11 @@ def breakwater(dp: float, tmax: float, threads: int, case: Path = PAPER_CASE, pr
         for what, where in done:
             print(f"  {what}: {Path(where).name if where.endswith('.png') else where}")
     if figures and both:
+        before = {p.name: p.stat().st_mtime_ns for p in FIGS.glob("*.png")}
         text = report.analyse_run(out_a / "run.h5", window=window, figures=FIGS, against=out_b / "run.h5")
+        # the figures this pair gave (Fig. 9 needs snapshots, which committed records lack)
+        drawn = sorted(p.name for p in FIGS.glob("*.png")
+                       if p.name in BREAKWATER_FIGURES and before.get(p.name) != p.stat().st_mtime_ns)
         # the table names runs and figures relative to the repository (runs/ may be a link elsewhere)
         for runs in {RUNS.resolve(), RUNS.absolute()}:
             text = text.replace(f"{runs}/", "docs/validation/runs/")
@@ -401,8 +406,8 @@ def breakwater(dp: float, tmax: float, threads: int, case: Path = PAPER_CASE, pr
            "wall_s": [wall_a, wall_b]}
     if not both:
         out["controls"] = list(controls)
-        if drawn:
-            out["figures"] = drawn
+    if drawn:
+        out["figures"] = drawn
     if figures and both:
         out["table"] = text
     out["case"] = str(Path(case).relative_to(REPO)) if Path(case).is_relative_to(REPO) else str(case)
