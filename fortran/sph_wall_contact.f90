@@ -25,7 +25,7 @@
 module sph_wall_contact
   use sph_kinds, only: dp
   use sph_state
-  use sph_neighbours, only: grid_cell_range, cell_size, ncx, ncz
+  use sph_neighbours, only: grid_cell_range, grid_cell_xz
   implicit none
   private
   public :: keep_fluid_out_of_walls
@@ -45,7 +45,7 @@ contains
     real(dp), intent(in) :: dt              !< the step just taken (s)
     integer, intent(out) :: n_put_back
     integer :: i, ix, iz, dx, dz, j1, j2, j, nearest
-    real(dp) :: s, fx, fz, rx, rz, r2, best, sn, st, gap, vn, reach2
+    real(dp) :: s, rx, rz, r2, best, sn, st, gap, vn, reach2
 
     n_put_back = 0
     if (allocated(wall_hit)) then
@@ -55,16 +55,13 @@ contains
     s = cfg%dp_fluid
     reach2 = (1.5_dp * s)**2
     !$omp parallel do schedule(dynamic, 64) reduction(+:n_put_back) &
-    !$omp   private(ix, iz, dx, dz, j1, j2, j, nearest, fx, fz, rx, rz, r2, best, sn, st, gap, vn)
+    !$omp   private(ix, iz, dx, dz, j1, j2, j, nearest, rx, rz, r2, best, sn, st, gap, vn)
     do i = 1, ps%n
       wall_hit(i) = 0
       if (ps%kind(i) /= FLUID) cycle
-      fx = (ps%x(i) - cfg%xmin) / cell_size
-      fz = (ps%z(i) - cfg%zmin) / cell_size
-      if (.not. (fx >= 0.0_dp)) fx = 0.0_dp
-      if (.not. (fz >= 0.0_dp)) fz = 0.0_dp
-      ix = max(2, min(int(fx) + 1, ncx - 2))
-      iz = max(2, min(int(fz) + 1, ncz - 2))
+      ! its cell at the last sort: the 3 x 3 cells around hold everything within 2h of it
+      ! (the Verlet-skin argument of sph_neighbours), and the nearest wall particle is closer
+      call grid_cell_xz(i, ix, iz)
       nearest = 0
       best = reach2
       do dz = -1, 1

@@ -284,7 +284,6 @@ def _paper_misses(rec: dict, crit: dict) -> list[str]:
     return out + [""] if out else []
 
 
-
 def still_force_order(still: list[tuple[float, float]]) -> str:
     """The still-water wall force's convergence from its two finest dp: the deficit
     1 - F/F_hydrostatic taken as C dp^p, its observed order p, the force Richardson's
@@ -303,6 +302,7 @@ def still_force_order(still: list[tuple[float, float]]) -> str:
             f"(Richardson) the force reads {limit:.3f} of hydrostatic, and the deficit would be 2 % at "
             f"dp = {1000 * d_two:.1f} mm: the wall force converges to the hydrostatic one at first order "
             f"in dp, and dp = {d2:g} m is {d2 / d_two:.1f} times the dp that would reach 2 %.")
+
 
 def _sec_breakwater(res: dict) -> _Section | None:
     keys = _dp_keys(res, "breakwater_dp") or (["breakwater"] if "breakwater" in res else [])
