@@ -196,3 +196,35 @@ def test_the_still_water_wall_force_convergence_reads_its_order_and_limit():
     assert "2 % at dp = 1.0 mm" in text and "is 4.0 times" in text
     assert vr.still_force_order([(0.01, 0.9), (0.005, 0.85)]) == ""
     assert vr.still_force_order([(0.01, 0.9)]) == ""
+
+
+def test_the_recommended_section_compares_with_the_paper_resolution_runs():
+    """Where the paper-resolution pair exists, the recommended set-up's record is compared with
+    it quantity by quantity (within 5 %), and the section says which target it reached: the
+    paper's tolerances, those runs, or neither. A record 4 % off every number of the reference
+    reaches the runs; one 6 % off on a single number does not; with the reference's plain
+    piston not run, no comparison is drawn."""
+    import copy
+    import math
+    vr = load_tool("validation_report")
+    res = json.loads((DOCS / "validation" / "results.json").read_text())
+    ref = copy.deepcopy(res["breakwater_dp0.01"])
+    ref["dp"] = 0.00397
+    rec = copy.deepcopy(res["breakwater_recommended_dp0.01"])
+    for control in ("absorbing", "none"):
+        for key in ("Kr_MF", "force_mean_peak", "force_mean_peak_steps", "height_variation_2m", "H_incident"):
+            v = ref[control].get(key)
+            rec[control][key] = None if v is None else 1.04 * v
+    rec["criteria"] = dict.fromkeys(rec["criteria"], False)
+    sec = vr._sec_breakwater_recommended({"breakwater_dp0.00397": ref, "breakwater_recommended_dp0.01": rec})
+    text = "\n".join(sec.lines)
+    assert "Reached: within 5 % of the paper-resolution runs." in text
+    assert text.count("| +4.0 % | yes |") == 7
+    assert sec.summary[0][4] is True
+    rec["none"]["H_incident"] = 1.06 * ref["none"]["H_incident"]
+    sec = vr._sec_breakwater_recommended({"breakwater_dp0.00397": ref, "breakwater_recommended_dp0.01": rec})
+    text = "\n".join(sec.lines)
+    assert "| +6.0 % | **no** |" in text and "Reached: neither" in text and sec.summary[0][4] is False
+    ref["none"] = dict.fromkeys(ref["none"], math.nan)
+    sec = vr._sec_breakwater_recommended({"breakwater_dp0.00397": ref, "breakwater_recommended_dp0.01": rec})
+    assert "Against this flume" not in "\n".join(sec.lines)

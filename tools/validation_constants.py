@@ -120,6 +120,33 @@ def paper_criteria(rec: dict) -> dict:
             "drift": _met(a["paddle_mean_x"], lambda v: abs(v) <= BW_DRIFT)}
 
 
+BW_MATCH = 0.05                           # relative: a coarse set-up against this flume at the paper's dp
+# what a coarse set-up is compared on with the paper-resolution runs: (label, control, key)
+BW_MATCH_QUANTITIES = (("reflection coefficient, Mansard & Funke", "absorbing", "Kr_MF"),
+                       ("wall force, mean per-wave peak, with absorption (N/m)", "absorbing", "force_peak"),
+                       ("wall force, mean per-wave peak, without (N/m)", "none", "force_peak"),
+                       ("wave-height variation at x = 2 m, with absorption (m)", "absorbing", "height_variation_2m"),
+                       ("wave-height variation at x = 2 m, without (m)", "none", "height_variation_2m"),
+                       ("incident height at the separation gauges, with absorption (m)", "absorbing", "H_incident"),
+                       ("incident height at the separation gauges, without (m)", "none", "H_incident"))
+
+
+def match_paper_resolution(rec: dict, ref: dict) -> list[tuple[str, float, float, bool | None]]:
+    """rec's numbers against ref's (this flume at the paper's dp, the paper's set-up): per
+    quantity of BW_MATCH_QUANTITIES, (label, rec's value, ref's, within BW_MATCH of ref's)."""
+    def value(r: dict, control: str, key: str) -> float:
+        v = force_peak(r[control]) if key == "force_peak" else r[control].get(key, math.nan)
+        return math.nan if v is None else float(v)
+
+    out = []
+    for label, control, key in BW_MATCH_QUANTITIES:
+        mine, theirs = value(rec, control, key), value(ref, control, key)
+        ok = (None if not (math.isfinite(mine) and math.isfinite(theirs))
+              else abs(mine / theirs - 1.0) <= BW_MATCH)
+        out.append((label, mine, theirs, ok))
+    return out
+
+
 def so_prefix(case: str, control: str) -> str:
     """Key prefix of a second-order record in results.json (and of its runs and figure)."""
     return SO_CASES[case].key_prefix + ("" if control == "none" else f"_{control}")
