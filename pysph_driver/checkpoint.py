@@ -52,6 +52,7 @@ def save(run, path: str | Path) -> Path:
         "case_toml": to_toml(run.case),
         "time": core["time"], "step": core["step"], "dt": run.dt,
         "next_snapshot": run.next_snapshot, "n_snapshots": run.n_snapshots,
+        "settle_elapsed": run.settle_elapsed,
         "engine": core["engine"],
         "controllers": {k: _jsonable(c.state()) for k, c in run.controllers.items()},
         "probes": _jsonable(probes), "series_flushed": series_meta,
@@ -131,6 +132,10 @@ def restore(run, state: dict, arrays: dict[str, np.ndarray]) -> None:
     run.dt = float(state["dt"])
     run.next_snapshot = float(state["next_snapshot"])
     run.n_snapshots = int(state["n_snapshots"])
+    # written while the case settled (before t = 0): the settling goes on from there.
+    # Checkpoints without the key were all written after it.
+    elapsed = state.get("settle_elapsed")
+    run.settle_elapsed = None if elapsed is None else float(elapsed)
     run.wall_before = float(state.get("wall_time", 0.0))
     for name, ctl in run.controllers.items():
         ctl.restore(state["controllers"].get(name, {}))

@@ -18,6 +18,12 @@ class ProgressLine:
         now = time.perf_counter()
         if now - self.last < self.every:
             return
+        if getattr(run, "settle_elapsed", None) is not None:     # before t = 0
+            self.stream.write(f"\r settling {run.settle_elapsed:7.3f} / {run.case.time.settle:g} s ")
+            self.stream.flush()
+            self.last = now
+            self.t0 = now      # the rate and the time left count from t = 0
+            return
         elapsed = now - self.t0
         steps = run.step_number
         rate = steps / elapsed if elapsed > 0 else 0.0

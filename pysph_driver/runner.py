@@ -151,7 +151,9 @@ class Run:
         self._last_checkpoint_wall = self.wall_start
         self.stop_requested = False
         self.stop_at: float | None = None      # s: stop there with a checkpoint, as on SIGTERM
-        self.settled = False
+        # s into the settling (time.settle) while it runs; None once it is done or when
+        # there is none.  A checkpoint carries it, so a run stopped while it settles goes on.
+        self.settle_elapsed: float | None = 0.0 if case.time.settle > 0.0 else None
 
     def attach_output(self, out_dir: str | Path, legacy: bool = False, resume: bool = False) -> None:
         """Write results to out_dir (created; run.h5, case.toml, legacy files).  With resume,
@@ -274,7 +276,7 @@ class Run:
         hold = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)     # every controller's displacement at rest
         log.info("settling: %.2f s with the fluid's velocity damped (time constant %.2f s)",
                  tm.settle, tm.settle_time_constant)
-        t = 0.0
+        t = self.settle_elapsed
         while t < tm.settle - 1e-12:
             dt = min(self.dt, tm.settle - t) if tm.settle - t > 0.5 * self.dt else self.dt
             for name in self.controllers:
@@ -289,6 +291,16 @@ class Run:
             eng.w[fluid] *= damp
             t += dt
             self.dt = dt_next
+            self.settle_elapsed = t
+            if self._checkpoint_due():
+                try:
+                    self.write_checkpoint()
+                except OSError as exc:
+                    log.error("checkpoint not written: %s", exc)
+            if self.progress is not None:
+                self.progress(self)
+            if self.stop_requested:
+                return
         fluid = eng.kind == FLUID
         log.info("settled: the fastest particle at %.2e m/s when released", float(
             np.sqrt(eng.u[fluid] ** 2 + eng.w[fluid] ** 2).max()) if fluid.any() else 0.0)
@@ -299,7 +311,7 @@ class Run:
         counters = eng.counters()
         counters["verlet_started"] = 0        # the integrator starts afresh
         eng.set_counters(counters)
-        self.settled = True
+        self.settle_elapsed = None
 
     def step(self) -> None:
         """One time step with the paddle corrections applied between steps."""
@@ -328,13 +340,13 @@ class Run:
         a later t_end)."""
         t_end = self.case.time.t_end if t_end is None else t_end
         status, message = "completed", "run completed"
-        if self.engine.step_number == 0 and self.engine.time == 0.0:
-            if self.case.time.settle > 0.0 and not self.settled:
-                self.settle()
-            self._sample_and_write(0.0)
         last_log = _time.perf_counter()
-        self._kept_through = self.engine.time      # checkpoint_at times from here on
         try:
+            if self.settle_elapsed is not None:
+                self.settle()       # returns early when a stop is requested
+            if self.settle_elapsed is None and self.engine.step_number == 0 and self.engine.time == 0.0:
+                self._sample_and_write(0.0)
+            self._kept_through = self.engine.time      # checkpoint_at times from here on
             while self.engine.time < t_end - 1e-12 and not self.stop_requested:
                 remaining = t_end - self.engine.time
                 if remaining < 1.5 * self.dt:
@@ -360,7 +372,9 @@ class Run:
                     log.info("t = %.3f s of %.3f s, step %d, dt = %.2e s", self.engine.time, t_end,
                              self.engine.step_number, self.dt)
             if self.stop_requested:
-                status, message = "interrupted", f"interrupted at t = {self.engine.time:.5f} s"
+                status, message = "interrupted", (
+                    f"interrupted at t = {self.engine.time:.5f} s" if self.settle_elapsed is None else
+                    f"interrupted while settling, {self.settle_elapsed:.5f} s of {self.case.time.settle:g} s into it")
                 if self.out_dir is not None:
                     ck = self.write_checkpoint()
                     message += f"; checkpoint {ck} (continue with --restart {ck})"

@@ -93,6 +93,39 @@ def test_restart_is_bitwise_identical(tmp_path, case_file, extra):
     assert np.abs(full_series["overtopping/discharge"]).max() > 0
 
 
+def test_a_run_stopped_while_it_settles_goes_on_bitwise(tmp_path):
+    """A stop (SIGTERM, SIGINT) while the case settles before t = 0 (time.settle) is acted on
+    at the next step with a checkpoint, as in the run: the restart settles on from there and
+    the run is bit for bit the uninterrupted one."""
+    from pysph_driver.case import load_case
+    from pysph_driver.runner import Run
+    overrides = ["particles.dp=0.03", "time.settle=0.2", "time.t_end=0.1", "time.snapshot_interval=0.05",
+                 "time.probe_interval=0.005"]
+    full = Run(load_case(CASES / "breakwater.toml", overrides), out_dir=tmp_path / "full", threads=1)
+    assert full.run().status == "completed"
+    del full
+
+    part = Run(load_case(CASES / "breakwater.toml", overrides), out_dir=tmp_path / "part", threads=1)
+
+    def stop(run):
+        if run.settle_elapsed is not None and run.settle_elapsed >= 0.1:
+            run.stop_requested = True
+    part.progress = stop
+    res = part.run()
+    assert res.status == "interrupted" and "while settling, 0.1" in res.message, res.message
+    ck = tmp_path / "part" / "checkpoint.npz"
+    assert ck.exists()
+    with h5py.File(tmp_path / "part" / "run.h5", "r") as fh:
+        assert len(fh["snapshots"]) == 0        # nothing of the run itself yet
+    del part
+
+    rest = Run.from_checkpoint(ck, threads=1)
+    assert 0.1 <= rest.settle_elapsed < 0.2
+    assert rest.run().status == "completed"
+    rest.writer.h5.close()
+    _assert_identical(_series(tmp_path / "full" / "run.h5"), _series(tmp_path / "part" / "run.h5"))
+
+
 def test_a_kept_checkpoint_branches_the_run_bitwise(tmp_path):
     """output.checkpoint_at keeps checkpoint_t<T>.npz at the first step past each T without
     changing the run; `run --restart` from it into a copy of the finished run's directory
