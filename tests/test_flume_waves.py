@@ -225,9 +225,9 @@ def test_recommended_setup_keeps_the_wave_along_a_flat_flume(tmp_path):
     at the coarse spacing dp = 0.02 m (H/dp = 5), with the recommended set-up of
     cases/breakwater_recommended.toml (mDBC walls with contact and no viscous shear, Wendland
     kernel with h = 1.5 sqrt(2) dp, artificial viscosity alpha = 0.005, Fourtakas diffusion,
-    second-order generation): the fundamental at x = 2 m keeps at least 90 % of its height at
-    0.5 m (measured 0.97; the paper's set-up keeps 0.76 there), and the height at 0.5 m is
-    within 10 % of Biesel's for the stroke the paddle made (measured 0.95)."""
+    stream-function generation): the fundamental at x = 2 m keeps at least 90 % of its height
+    at 0.5 m (measured 0.95; the paper's set-up keeps 0.76 there), and the height at 0.5 m is
+    within 10 % of Biesel's for the stroke the paddle made (measured 0.96)."""
     from conftest import load_tool
     ff = load_tool("flat_flume")
     overrides = load_tool("validate").recommended_overrides()
