@@ -9,6 +9,7 @@ import re
 import shlex
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from conftest import REPO, load_tool
@@ -249,3 +250,25 @@ def test_the_recommended_section_names_a_record_of_another_set_up():
     del rec["configuration"]
     text = "\n".join(vr._sec_breakwater_recommended({"breakwater_recommended_dp0.01": rec}).lines)
     assert "the record does not name it" in text
+
+
+@pytest.mark.parametrize("section, case", [("breakwater", "breakwater.toml"),
+                                           ("breakwater_recommended", "breakwater_recommended.toml")])
+def test_bw_controls_choose_the_runs_of_both_breakwater_sections(tmp_path, monkeypatch, section, case):
+    """`--bw-controls none` makes the plain piston's run only, in the paper's section and in
+    the recommended one alike (two of them can then run side by side, each into its own
+    directory)."""
+    from conftest import load_tool
+    validate = load_tool("validate")
+    made = []
+
+    def fake_run(case_file, out, args, threads, ok=(0,)):
+        made.append((Path(case_file).name, out.name, args))
+        raise SystemExit(0)            # the run's command is all this test looks at
+    monkeypatch.setattr(validate.validation_runs, "_run", fake_run)
+    with pytest.raises(SystemExit):
+        validate.main(["--only", section, "--dp", "0.01", "--tmax", "40", "--bw-controls", "none",
+                       "--runs", str(tmp_path / "runs"), "--results", str(tmp_path / "r.json"),
+                       "--report-to", str(tmp_path / "r.md"), "--threads", "1"])
+    assert made and made[0][0] == case and "_none_" in made[0][1], made
+    assert "paddle.control=none" in made[0][2]

@@ -271,7 +271,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--tmax", type=float, default=40.0, help="breakwater: flume time (s)")
     ap.add_argument("--dp", type=float, default=0.01, help="breakwater: particle spacing (m)")
     ap.add_argument("--bw-controls", choices=("absorbing,none", "absorbing", "none"), default="absorbing,none",
-                    help="breakwater: the runs to make, with absorption, without, or both (default); a record "
+                    help="breakwater, breakwater_recommended: the runs to make, with absorption, without, or both "
+                         "(default); a record "
                          "of one holds n/a for the other")
     ap.add_argument("--threads", type=int, default=2)
     return ap
@@ -379,7 +380,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.only == "breakwater_recommended":   # two long runs: only on request
         print("breakwater, recommended set-up:")
         made["bw_rec"] = breakwater(args.dp, args.tmax, args.threads, RECOMMENDED_CASE, "breakwater_recommended",
-                                    figures=False)
+                                    figures=False, controls=tuple(args.bw_controls.split(",")))
         made["bw_rec"]["provenance"] = _provenance("breakwater_recommended")
     if args.only == "breakwater_at_rest":   # two runs: only on request
         print("still water in the breakwater flume:")
