@@ -10,7 +10,6 @@ import argparse
 import logging
 import math
 import os
-import shutil
 import sys
 from pathlib import Path
 
@@ -294,19 +293,27 @@ def _cmd_run(args) -> int:
         if out.exists() and (not out.is_dir() or any(out.iterdir())):
             if not args.overwrite:
                 raise InputError("output directory exists (use --overwrite to replace it)", str(out))
-            from .output import check_unlocked, foreign_entries
+            from .output import RunLock, foreign_entries
             foreign = foreign_entries(out)
             if foreign:
                 shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
                 raise InputError(f"--overwrite replaces only a run directory of the flume's own; this one "
                                  f"holds {shown}: choose another --out", str(out))
-            check_unlocked(out)
+            held = RunLock(out)         # refused when a run writes there; kept until this one does
+        else:
+            held = None
         # everything that can fail on input (case, geometry, motion file) fails here, before
         # the output directory is touched
-        run = Run(case, threads=args.threads, progress=progress)
-        if out.exists():
-            shutil.rmtree(out) if out.is_dir() else out.unlink()
-        run.attach_output(out, legacy=args.legacy_output or case.output.legacy)
+        try:
+            run = Run(case, threads=args.threads, progress=progress)
+        except BaseException:
+            if held is not None:
+                held.abandon()
+            raise
+        if held is not None:
+            from .output import empty_locked_directory
+            empty_locked_directory(out, held)
+        run.attach_output(out, legacy=args.legacy_output or case.output.legacy, lock=held)
         log.info("%s: %d particles (%d fluid), dp = %g m, h = %.4g m, c0 = %.3g m/s, %d thread(s); output %s",
                  case.name, run.particles.n, run.particles.n_fluid, case.particles.dp, case.h, case.c0,
                  run.engine.threads(), out)

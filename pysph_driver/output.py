@@ -115,6 +115,7 @@ class RunLock:
         import fcntl
         import os
         self.path = Path(out_dir) / LOCK_NAME
+        self.created = not self.path.exists()
         self._fh = open(self.path, "a+")
         try:
             fcntl.flock(self._fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -133,11 +134,29 @@ class RunLock:
         if not self._fh.closed:
             self._fh.close()
 
+    def abandon(self) -> None:
+        """Release, and remove the lock file if this lock made it (nothing written)."""
+        self.release()
+        if self.created:
+            self.path.unlink(missing_ok=True)
+
 
 def check_unlocked(out_dir: Path) -> None:
     """InputError if a run is writing into out_dir now."""
     if (Path(out_dir) / LOCK_NAME).exists():
         RunLock(out_dir).release()
+
+
+def empty_locked_directory(out_dir: Path, lock: RunLock) -> None:
+    """Remove everything in out_dir but the lock file this process holds: a run that
+    replaces a directory keeps it locked throughout, so that no other run can take it between
+    the removal and the new run's start (removing the lock file would let one lock a new file
+    of the same name while this one writes, both into one run.h5)."""
+    import shutil
+    for entry in Path(out_dir).iterdir():
+        if entry == lock.path:
+            continue
+        shutil.rmtree(entry) if entry.is_dir() and not entry.is_symlink() else entry.unlink()
 PRODUCT_SUFFIXES = {".png", ".csv", ".gif", ".mp4", ".vtu", ".vtk", ".pvd"}
 
 
@@ -251,10 +270,11 @@ class RunWriter:
     """Writes run.h5 (and the legacy files) for one run directory."""
 
     def __init__(self, out_dir: Path, case: Case, engine, probes: ProbeSampler, legacy: bool = False,
-                 resume: bool = False, extra_attrs: dict | None = None):
+                 resume: bool = False, extra_attrs: dict | None = None, lock: RunLock | None = None):
         import h5py
         self.dir = Path(out_dir)
-        self.lock = RunLock(self.dir)          # before anything in it is touched
+        # before anything in it is touched (or held already by the caller that emptied it)
+        self.lock = lock if lock is not None else RunLock(self.dir)
         self.case = case
         self.engine = engine
         self.probes = probes

@@ -155,13 +155,15 @@ class Run:
         # there is none.  A checkpoint carries it, so a run stopped while it settles goes on.
         self.settle_elapsed: float | None = 0.0 if case.time.settle > 0.0 else None
 
-    def attach_output(self, out_dir: str | Path, legacy: bool = False, resume: bool = False) -> None:
+    def attach_output(self, out_dir: str | Path, legacy: bool = False, resume: bool = False,
+                      lock=None) -> None:
         """Write results to out_dir (created; run.h5, case.toml, legacy files).  With resume,
-        append to the run.h5 already there (after a restart from a checkpoint)."""
+        append to the run.h5 already there (after a restart from a checkpoint).  lock: the
+        directory's RunLock when the caller holds it already (output.empty_locked_directory)."""
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.writer = RunWriter(self.out_dir, self.case, self.engine, self.probes, legacy=legacy,
-                                resume=resume)
+                                resume=resume, lock=lock)
 
     # -- checkpoints ----------------------------------------------------------------------
     @property

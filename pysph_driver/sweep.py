@@ -36,7 +36,6 @@ import logging
 import math
 import os
 import re
-import shutil
 import signal
 import threading
 import time as _time
@@ -235,11 +234,16 @@ def _run_point(case_path: str, overrides: list[str], run_dir: Path, threads: int
             return row
         from .inputs import load_any_case
         from .runner import Run
+        from .output import RunLock, empty_locked_directory
         case = load_any_case(case_path, overrides)
         run = Run(case, threads=threads)
-        if run_dir.exists():
-            shutil.rmtree(run_dir) if run_dir.is_dir() else run_dir.unlink()
-        run.attach_output(run_dir, legacy=case.output.legacy)
+        held = None
+        if run_dir.is_dir():
+            held = RunLock(run_dir)       # held from the emptying to the run (cli's --overwrite)
+            empty_locked_directory(run_dir, held)
+        elif run_dir.exists():
+            run_dir.unlink()
+        run.attach_output(run_dir, legacy=case.output.legacy, lock=held)
         result = run.run()
         try:
             row = summarise(run_dir)

@@ -385,6 +385,28 @@ def test_a_second_run_into_a_busy_directory_is_refused(tmp_path):
         first.communicate(timeout=120)
 
 
+def test_two_overwrites_of_one_directory_at_once_leave_one_run(tmp_path):
+    """Two `run --overwrite` started together into one finished run's directory: the
+    directory stays locked from the check through the emptying to the run, so one of them
+    runs and the other gets one line and exit status 2 (with the lock taken only after the
+    directory was emptied, both ran, the second deleting the first's files while it wrote)."""
+    out = tmp_path / "twice"
+    args = COARSE + ["--tmax", "0.3"]
+    res = run_cli("run", str(CASES / "breakwater.toml"), "--out", str(out), "--quiet", "--threads", "1", *args,
+                  env={"OMP_NUM_THREADS": "1"})
+    assert res.returncode == 0, res.stderr
+    procs = [_start(args + ["--overwrite"], out) for _ in range(2)]
+    results = [(p.wait(timeout=300), p.communicate()[1]) for p in procs]
+    codes = sorted(code for code, _ in results)
+    assert codes == [0, 2], results
+    err = next(e for code, e in results if code == 2)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "another run is writing into this directory" in lines[0], err
+    with h5py.File(out / "run.h5", "r") as fh:
+        assert fh["run"].attrs["status"] == "completed"
+        assert len(fh["snapshots"]) == 7
+
+
 @pytest.mark.parametrize("mode", ["warn", "stop"])
 def test_monitors_against_their_limits(tmp_path, mode):
     """The run's monitors (particles inside solids, fluid volume, mean level, the paddle's
