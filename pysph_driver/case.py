@@ -748,7 +748,7 @@ def validate_case(case: Case) -> None:
                 try:
                     # the stream-function wave solved now, so that a wave it cannot reach is refused here
                     _ = UnifiedWave(case.wave.height, case.wave.period, depth_at_paddle,
-                                          case.physics.g).stroke
+                                    case.physics.g).stroke
                 except ValueError as e:
                     raise InputError(f"wave.stream_function: {e}", src, key="wave.height") from None
             if case.wave.second_order:

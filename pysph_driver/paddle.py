@@ -476,7 +476,7 @@ def target_wave(case):
     if wv.stream_function:
         from .streamfunction import UnifiedWave
         return UnifiedWave(height=wv.height, period=wv.period, depth=depth, g=case.physics.g,
-                                 ramp_duration=wv.ramp, phase=wv.phase)
+                           ramp_duration=wv.ramp, phase=wv.phase)
     return waves.RegularWave(height=wv.height, period=wv.period, depth=depth, g=case.physics.g,
                              ramp_duration=wv.ramp, phase=wv.phase, second_order=wv.second_order)
 
