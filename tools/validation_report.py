@@ -929,26 +929,32 @@ def _sec_breakwater_recommended(res: dict) -> _Section | None:
     for key in keys:
         b = res[key]
         a, n, c = b["absorbing"], b["none"], b["criteria"]
+        def v(x, fmt, unit=""):
+            return "n/a" if x is None or not math.isfinite(x) else format(x, fmt) + unit
         lines += [f"Command: `python tools/validate.py --only breakwater_recommended --dp {b['dp']:g} "
                   f"--tmax {b['tmax']:g}`.", "",
                   "| quantity | with absorption | without | criterion (with / without) | met |", "|---|---|---|---|---|",
-                  f"| reflection coefficient, Mansard & Funke | {a['Kr_MF']:.3f} | {n['Kr_MF']:.3f} | "
+                  f"| reflection coefficient, Mansard & Funke | {v(a['Kr_MF'], '.3f')} | {v(n['Kr_MF'], '.3f')} | "
                   f"{BW_KR} +- {BW_KR_TOL} / - | {_yes(c['Kr'])} |",
-                  f"| wall force, mean per-wave peak | {force_peak(a):.0f} N/m | {force_peak(n):.0f} N/m | "
+                  f"| wall force, mean per-wave peak | {v(force_peak(a), '.0f', ' N/m')} | {v(force_peak(n), '.0f', ' N/m')} | "
                   f"{BW_FORCE[0]:.0f} / {BW_FORCE[1]:.0f} N/m +- {BW_FORCE_TOL * 100:.0f} % | "
                   f"{_yes(c['force_with'])} / {_yes(c['force_without'])} |",
                   f"| the same after a 0.1 s running mean (the impacts, 10-30 ms long, smoothed out) | "
-                  f"{a.get('force_mean_peak_smoothed', math.nan):.0f} N/m | "
-                  f"{n.get('force_mean_peak_smoothed', math.nan):.0f} N/m | | |",
-                  f"| wave-height variation at x = 2 m | {a['height_variation_2m']:.4f} m | "
-                  f"{n['height_variation_2m']:.4f} m | at most {BW_VARIATION_WITH} / at least {BW_VARIATION_WITHOUT} m | "
-                  f"{_yes(c['variation_with'])} / {_yes(c['variation_without'])} |",
-                  f"| the same over whole waves (longer than 0.75 T) | {a['height_variation_2m_whole']:.4f} m | "
-                  f"{n['height_variation_2m_whole']:.4f} m | | |",
-                  f"| mean wave height at x = 2 m | {a['H_mean_2m']:.4f} m | {n['H_mean_2m']:.4f} m | | |",
-                  f"| incident height (Mansard & Funke) | {a['H_incident']:.4f} m | {n['H_incident']:.4f} m | | |",
-                  f"| mean paddle position (drift) | {1000 * a['paddle_mean_x']:+.1f} mm | "
-                  f"{1000 * n['paddle_mean_x']:+.1f} mm | | |", ""]
+                  f"{v(a.get('force_mean_peak_smoothed', math.nan), '.0f', ' N/m')} | "
+                  f"{v(n.get('force_mean_peak_smoothed', math.nan), '.0f', ' N/m')} | | |",
+                  f"| wave-height variation at x = 2 m | {v(a['height_variation_2m'], '.4f', ' m')} | "
+                  f"{v(n['height_variation_2m'], '.4f', ' m')} | at most {BW_VARIATION_WITH} / at least "
+                  f"{BW_VARIATION_WITHOUT} m | {_yes(c['variation_with'])} / {_yes(c['variation_without'])} |",
+                  f"| the same over whole waves (longer than 0.75 T) | {v(a['height_variation_2m_whole'], '.4f', ' m')} | "
+                  f"{v(n['height_variation_2m_whole'], '.4f', ' m')} | | |",
+                  f"| mean wave height at x = 2 m | {v(a['H_mean_2m'], '.4f', ' m')} | {v(n['H_mean_2m'], '.4f', ' m')} | | |",
+                  f"| incident height (Mansard & Funke) | {v(a['H_incident'], '.4f', ' m')} | "
+                  f"{v(n['H_incident'], '.4f', ' m')} | | |",
+                  f"| mean paddle position (drift) | {v(1000 * a['paddle_mean_x'], '+.1f', ' mm')} | "
+                  f"{v(1000 * n['paddle_mean_x'], '+.1f', ' mm')} | | |", ""]
+        if b.get("controls"):
+            lines += [f"Only the run {' and '.join(_CONTROL_WORDS[k] for k in b['controls'])} is in this record: "
+                      "the other column reads n/a.", ""]
         lines += _setup_note(b.get("configuration"))
         paper_met = all(c.values())
         ref = res.get(f"breakwater_dp{PAPER_DP:g}")
@@ -970,8 +976,8 @@ def _sec_breakwater_recommended(res: dict) -> _Section | None:
         lines += [f"Reached: {reached}.", ""]
         summary.append(("Breakwater, recommended set-up", f"dp = {b['dp']:g} m: Kr, wall force with / without, "
                         "height variation with / without",
-                        f"{a['Kr_MF']:.3f}; {force_peak(a):.0f} / {force_peak(n):.0f} N/m; "
-                        f"{a['height_variation_2m']:.4f} / {n['height_variation_2m']:.4f} m",
+                        f"{v(a['Kr_MF'], '.3f')}; {v(force_peak(a), '.0f')} / {v(force_peak(n), '.0f')} N/m; "
+                        f"{v(a['height_variation_2m'], '.4f')} / {v(n['height_variation_2m'], '.4f')} m",
                         f"the paper's tolerances, or within {100 * BW_MATCH:.0f} % of the paper-resolution runs",
                         paper_met or match_met, b))
     return _Section("Breakwater with the recommended set-up", lines + _provenance_block(res, keys), summary, keys)
