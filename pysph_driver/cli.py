@@ -294,12 +294,16 @@ def _cmd_run(args) -> int:
             if not args.overwrite:
                 raise InputError("output directory exists (use --overwrite to replace it)", str(out))
             from .output import RunLock, foreign_entries
+            # the lock first (refused when a run writes there), then the look at what is there:
+            # another overwrite may be emptying the directory; the lock is kept until this run writes
+            held = RunLock(out) if out.is_dir() else None
             foreign = foreign_entries(out)
             if foreign:
+                if held is not None:
+                    held.abandon()
                 shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
                 raise InputError(f"--overwrite replaces only a run directory of the flume's own; this one "
                                  f"holds {shown}: choose another --out", str(out))
-            held = RunLock(out)         # refused when a run writes there; kept until this one does
         else:
             held = None
         # everything that can fail on input (case, geometry, motion file) fails here, before

@@ -141,22 +141,21 @@ class RunLock:
             self.path.unlink(missing_ok=True)
 
 
-def check_unlocked(out_dir: Path) -> None:
-    """InputError if a run is writing into out_dir now."""
-    if (Path(out_dir) / LOCK_NAME).exists():
-        RunLock(out_dir).release()
-
-
-def empty_locked_directory(out_dir: Path, lock: RunLock) -> None:
-    """Remove everything in out_dir but the lock file this process holds: a run that
-    replaces a directory keeps it locked throughout, so that no other run can take it between
-    the removal and the new run's start (removing the lock file would let one lock a new file
-    of the same name while this one writes, both into one run.h5)."""
+def empty_locked_directory(out_dir: Path, lock: RunLock | None = None) -> RunLock:
+    """Lock out_dir (unless the caller holds its lock already) and remove everything in it but
+    the lock file; returns the lock, for the run that writes there next.  A run that replaces a
+    directory keeps it locked throughout, so that no other run can take it between the removal
+    and the new run's start (removing the lock file would let one lock a new file of the same
+    name while this one writes, both into one run.h5)."""
     import shutil
+    lock = lock if lock is not None else RunLock(out_dir)
     for entry in Path(out_dir).iterdir():
         if entry == lock.path:
             continue
         shutil.rmtree(entry) if entry.is_dir() and not entry.is_symlink() else entry.unlink()
+    return lock
+
+
 PRODUCT_SUFFIXES = {".png", ".csv", ".gif", ".mp4", ".vtu", ".vtk", ".pvd"}
 
 
@@ -167,9 +166,9 @@ def foreign_entries(out_dir: Path) -> list[str]:
     out_dir = Path(out_dir)
     if not out_dir.is_dir():
         return [out_dir.name]
-    entries = sorted(out_dir.iterdir())
+    entries = sorted(p for p in out_dir.iterdir() if p.name != LOCK_NAME)
     if not any(p.name in ("run.h5", "case.toml") for p in entries):
-        return [p.name for p in entries] or []
+        return [p.name for p in entries]        # a lock alone: a run emptied its directory and ended
     foreign = []
     for p in entries:
         if p.is_file() and RUN_FILES.match(p.name):

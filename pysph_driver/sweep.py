@@ -233,14 +233,13 @@ def _run_point(case_path: str, overrides: list[str], run_dir: Path, threads: int
             row.update(reused=True, message="completed earlier")
             return row
         from .inputs import load_any_case
+        from .output import empty_locked_directory
         from .runner import Run
-        from .output import RunLock, empty_locked_directory
         case = load_any_case(case_path, overrides)
         run = Run(case, threads=threads)
         held = None
         if run_dir.is_dir():
-            held = RunLock(run_dir)       # held from the emptying to the run (cli's --overwrite)
-            empty_locked_directory(run_dir, held)
+            held = empty_locked_directory(run_dir)     # locked from the emptying to the run
         elif run_dir.exists():
             run_dir.unlink()
         run.attach_output(run_dir, legacy=case.output.legacy, lock=held)
