@@ -16,7 +16,14 @@
 !> crossed (by at most MAX_PUSH particle spacings; a step moves a particle by a few hundredths
 !> of one) is put back, and only by the wall particle it is beside (tangential offset at
 !> most TANGENT spacings), so that water which went over a wall and lies behind it or on its
-!> top is left where it is.  The momentum taken out, m_i (u_i - u_b) . n_b n_b, is the wall's
+!> top is left where it is.  In a concave corner (the bed and the paddle's face, the toe of the
+!> berm, the berm's crest and the breakwater wall) the nearest wall particle may be one of the
+!> other wall, in front of whose face the particle still is while it has crossed the other's
+!> (at the paddle's foot the paddle's layers reach down into the bed's, and a particle just under
+!> the bed's face beside the paddle is nearer to them): a wall particle that is not the nearest
+!> puts the particle back as well when it stands in front of the nearest one's face (two walls
+!> bounding the same water; at a convex corner the other wall's particles stand behind it), the
+!> deepest such crossing first.  The momentum taken out, m_i (u_i - u_b) . n_b n_b, is the wall's
 !> impulse: it is added to the force the wall particle records for the step (fx, fz; sph_gauges
 !> sums them per wall), as m_i ((u_i - u_b) . n_b) n_b / dt, so that the wall force keeps the
 !> whole momentum the fluid gives up.  Each fluid particle reads wall particles only and
@@ -53,8 +60,8 @@ contains
   subroutine keep_fluid_out_of_walls(dt, n_put_back)
     real(dp), intent(in) :: dt              !< the step just taken (s)
     integer, intent(out) :: n_put_back
-    integer :: i, k, j, nearest
-    real(dp) :: s, rx, rz, r2, best, sn, st, gap, vn, reach2
+    integer :: i, k, j, nearest, hit
+    real(dp) :: s, rx, rz, r2, best, gap, vn, reach2, deepest
 
     n_put_back = 0
     if (allocated(wall_hit)) then
@@ -66,7 +73,7 @@ contains
     if (near_epoch /= grid_epoch .or. .not. allocated(near_start)) &
       call build_near_lists((1.5_dp * s + 3.0_dp * cfg%skin * cfg%h)**2)
     !$omp parallel do schedule(dynamic, 64) reduction(+:n_put_back) &
-    !$omp   private(k, j, nearest, rx, rz, r2, best, sn, st, gap, vn)
+    !$omp   private(k, j, nearest, hit, rx, rz, r2, best, gap, vn, deepest)
     do i = 1, ps%n
       wall_hit(i) = 0
       if (ps%kind(i) /= FLUID) cycle
@@ -83,13 +90,26 @@ contains
         end if
       end do
       if (nearest == 0) cycle
-      j = nearest
-      rx = ps%x(i) - ps%x(j)
-      rz = ps%z(i) - ps%z(j)
-      sn = rx * ps%nx(j) + rz * ps%nz(j)              ! along the wall normal, from the particle
-      st = abs(rx * ps%nz(j) - rz * ps%nx(j))         ! across it
-      gap = sn - ps%wall_depth(j)                      ! signed distance to the wall's face
-      if (gap >= 0.0_dp .or. gap < -MAX_PUSH * s .or. st > TANGENT * s) cycle
+      ! the nearest wall particle's crossing, or in a concave corner the deepest crossing of a
+      ! wall particle that stands in front of the nearest one's face
+      hit = 0
+      deepest = 0.0_dp
+      do k = near_start(i) + 1, near_start(i + 1)
+        j = near_list(k)
+        rx = ps%x(i) - ps%x(j)
+        rz = ps%z(i) - ps%z(j)
+        if (rx * rx + rz * rz >= reach2) cycle
+        gap = crossing(j, rx, rz, s)
+        if (.not. (gap < deepest)) cycle
+        if (j /= nearest) then
+          if (face_distance(nearest, ps%x(j), ps%z(j)) < 0.0_dp) cycle
+        end if
+        deepest = gap
+        hit = j
+      end do
+      if (hit == 0) cycle
+      j = hit
+      gap = deepest
       ps%x(i) = ps%x(i) - gap * ps%nx(j)
       ps%z(i) = ps%z(i) - gap * ps%nz(j)
       vn = (ps%u(i) - ps%u(j)) * ps%nx(j) + (ps%w(i) - ps%w(j)) * ps%nz(j)
@@ -112,6 +132,26 @@ contains
     end if
     n_wall_contacts_total = n_wall_contacts_total + n_put_back
   end subroutine keep_fluid_out_of_walls
+
+  !> The signed distance of a point (rx, rz from wall particle j) behind j's face when it has
+  !> just crossed it beside j (at most MAX_PUSH spacings in, at most TANGENT spacings across
+  !> j's normal); 0 otherwise.
+  pure real(dp) function crossing(j, rx, rz, s) result(gap)
+    integer, intent(in) :: j
+    real(dp), intent(in) :: rx, rz, s
+    real(dp) :: sn, st
+    sn = rx * ps%nx(j) + rz * ps%nz(j)              ! along the wall normal, from the particle
+    st = abs(rx * ps%nz(j) - rz * ps%nx(j))         ! across it
+    gap = sn - ps%wall_depth(j)                      ! signed distance to the wall's face
+    if (gap >= 0.0_dp .or. gap < -MAX_PUSH * s .or. st > TANGENT * s) gap = 0.0_dp
+  end function crossing
+
+  !> The signed distance of the point (x, z) in front of wall particle j's face.
+  pure real(dp) function face_distance(j, x, z)
+    integer, intent(in) :: j
+    real(dp), intent(in) :: x, z
+    face_distance = (x - ps%x(j)) * ps%nx(j) + (z - ps%z(j)) * ps%nz(j) - ps%wall_depth(j)
+  end function face_distance
 
   !> The wall particles (with a face: wall_depth > 0) closer than sqrt(reach2) to fluid
   !> particle i, in the 3 x 3 cells around its cell at the last sort (they hold everything

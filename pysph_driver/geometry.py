@@ -455,11 +455,15 @@ def build_particles(case: Case, motion_x0: float | None = None) -> ParticleSet:
     # domain: a particle outside has escaped the tank.  Past an end wall's back a particle
     # has gone over the wall (a jet up the breakwater, overtopping) and left the flume, as
     # into a physical flume's overflow: it escapes there at once instead of falling behind
-    # the wall into the space under the structure, whose walls are only a few layers deep
+    # the wall into the space under the structure, whose walls are only a few layers deep.
+    # Over layered walls, below the deepest layer a particle has left the flume as well: water
+    # that went over the end wall's top and fell down its back (within half a spacing of it, so
+    # not past it) reaches the space under the bed there, and would wander into the bed's layers
+    # from below, where nothing holds it
     h = case.h
     xmin = x.min() - 0.5 * s if fl.left_wall else min(x.min(), bed[0][0]) - 4 * h
     xmax = x.max() + 0.5 * s if fl.right_wall else max(x.max(), bed[-1][0]) + 4 * h
-    zmin = min(z.min(), min(p[1] for p in bed)) - 4 * h
+    zmin = z.min() - 0.5 * s if dynamic else min(z.min(), min(p[1] for p in bed)) - 4 * h
     zmax = max(z.max(), fl.height) + fl.margin
     if not fl.right_wall:
         xmax += fl.margin

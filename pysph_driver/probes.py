@@ -168,24 +168,32 @@ class ProbeSampler:
         s = case.particles.boundary_spacing * dp
         bed = np.asarray(fl.bed, float)
         # the bed and end walls by their lines, the moving piston by its first layer
-        piston_face = 0.5 * s if case.physics.boundary in LAYERED_WALLS else 0.0
+        layered = case.physics.boundary in LAYERED_WALLS
+        piston_face = 0.5 * s if layered else 0.0
+        # an end wall is solid from its line to its back, up to its top: past its back or over
+        # its top is water that went over it (geometry drops it once past the back's layer)
+        thickness = (case.particles.wall_layers or 2) * s if layered else 0.5 * s
         return {"bed_x": bed[:, 0], "bed_z": bed[:, 1], "margin": 0.5 * dp - face_offset(case),
-                "piston_margin": 0.5 * dp - piston_face,
+                "piston_margin": 0.5 * dp - piston_face, "wall_top": fl.height, "wall_thickness": thickness,
                 "left": bed[0, 0] if fl.left_wall else None, "right": bed[-1, 0] if fl.right_wall else None,
                 "piston": case.paddle.type == "piston"}
 
     def inside_solids(self) -> int:
-        """Fluid particles beyond the bed, the end walls or the piston's face by more than
-        half a particle spacing."""
+        """Fluid particles beyond the bed, the end walls (between their faces and backs, below
+        their tops: water over a wall or behind it has gone over it) or the piston's face by
+        more than half a particle spacing."""
         e, g = self.engine, self._solids
         f = e.kind == 0
         x, z = e.x[f], e.z[f]
         m = g["margin"]
         inside = z < np.interp(x, g["bed_x"], g["bed_z"]) - m
+        below_top, thick = z < g["wall_top"], g["wall_thickness"]
         if g["left"] is not None:
-            inside |= x < g["left"] - m
+            inside &= x > g["left"] - thick             # behind the wall: not under the bed
+            inside |= (x < g["left"] - m) & (x > g["left"] - thick) & below_top
         if g["right"] is not None:
-            inside |= x > g["right"] + m
+            inside &= x < g["right"] + thick
+            inside |= (x > g["right"] + m) & (x < g["right"] + thick) & below_top
         if g["piston"] and self.paddle is not None:
             paddle = e.kind == 2
             if paddle.any():

@@ -294,6 +294,34 @@ def test_water_over_an_end_wall_leaves_the_flume():
     assert kind[tags[0]] != 0 and kind[tags[1]] == 0
 
 
+def test_water_that_fell_down_an_end_walls_back_leaves_the_flume():
+    """Water that went over the right end wall's top can fall down its back within half a
+    spacing of it (not past the domain's end there) into the space under the structure: over
+    layered walls a particle below the bed's deepest layer has left the flume and is dropped
+    (checks.on_escape = "drop") instead of wandering into the bed's layers from below.  The
+    inside-solids monitor counts water inside a wall, not water over its top."""
+    case = case_from_text(still_water_case("mdbc", dp=0.02, t_end=1.0,
+                                           extra="wall_contact = true\n[checks]\non_escape = \"drop\""))
+    run = Run(case, threads=1)
+    e = run.engine
+    s = case.particles.dp
+    b = e.kind != 0
+    back, deepest = float(e.x[b].max()), float(e.z[b].min())   # the right wall's back layer, the bed's lowest
+    f = np.flatnonzero(e.kind == 0)
+    top = f[np.argsort(-e.z[f])[:3]]                            # three surface particles, moved:
+    e.x[top[0]], e.z[top[0]] = back - 1.0 * s, 0.85              # over the wall's top (0.8 m)
+    e.x[top[1]], e.z[top[1]] = back - 1.0 * s, 0.5               # inside the wall
+    e.x[top[2]], e.z[top[2]] = back + 0.3 * s, deepest - 0.6 * s  # fallen down its back, under the bed
+    e.u[top], e.w[top] = 0.0, -0.5
+    assert run.probes.inside_solids() == 2
+    tags = [int(e.ids[i]) for i in top]
+    e.sort()
+    e.step(e.initial_dt())
+    kind = [int(e.kind[np.flatnonzero(e.ids == t)[0]]) for t in tags]
+    assert kind == [0, 0, -1]
+    assert e.statistics().dropped == 1
+
+
 def _one_step_with_three_particles_in_the_walls(contact: bool):
     """The mDBC still-water tank with three fluid particles moved into the walls (one a tenth
     of a spacing under the bed's face moving into it at 0.5 m/s, one a tenth of a spacing
@@ -319,6 +347,36 @@ def _one_step_with_three_particles_in_the_walls(contact: bool):
     e.step(dt)
     bed, wall, deep = (int(np.flatnonzero(e.ids == tag[k])[0]) for k in ("bed", "wall", "deep"))
     return e, (bed, wall, deep), face, s, dt, float(e.mass[bed])
+
+
+def test_wall_contact_at_the_paddles_foot():
+    """The recommended breakwater's piston over mDBC walls: the paddle's layers reach down into
+    the bed's, so a fluid particle just under the bed's face beside the paddle's face can be
+    nearer to a paddle particle (in front of whose face it is) than to any of the bed's.  With
+    the paddle where its foot particles stand over the gap between two of the bed's (paddle.x =
+    half a spacing), such a particle a tenth of a spacing under the bed's face is put back on it
+    all the same.  (Left there, it sank into the bed's layers, where nothing pushes it out: the
+    plain piston's run at dp = 0.01 m went unstable that way under its grown standing wave.)"""
+    from pysph_driver.geometry import face_offset
+    from pysph_driver.inputs import load_any_case
+    case = load_any_case(str(REPO / "cases" / "breakwater_recommended.toml"),
+                         ["particles.dp=0.02", "paddle.control=\"none\"", "paddle.x=0.01"])
+    face = face_offset(case)
+    e = Run(case, threads=1).engine
+    s = case.particles.dp
+    f = np.flatnonzero(e.kind == 0)
+    i = f[np.argmin(e.x[f] + e.z[f])]                   # the bottom row's particle at the paddle
+    paddle_face = float(e.x[e.kind == 2].max()) + 0.5 * s
+    e.x[i], e.z[i], e.u[i], e.w[i] = paddle_face + 0.05 * s, face - 0.1 * s, 0.0, -0.3
+    b = np.flatnonzero(e.kind != 0)
+    nearest = b[np.argmin((e.x[b] - e.x[i]) ** 2 + (e.z[b] - e.z[i]) ** 2)]
+    assert e.kind[nearest] == 2 and e.ps.nx[nearest] > 0.9, "its nearest wall particle is the paddle's"
+    tag = int(e.ids[i])
+    e.sort()
+    e.step(e.initial_dt())
+    i = int(np.flatnonzero(e.ids == tag)[0])
+    assert e.z[i] >= face - 1e-9 and e.w[i] >= -1e-9, (e.z[i] - face, e.w[i])
+    assert e.wall_contacts() == 1
 
 
 def test_wall_contact_puts_back_fluid_that_crossed_a_face():
