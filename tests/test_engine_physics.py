@@ -270,17 +270,21 @@ def test_still_water_tank_with_the_recommended_setup():
     assert levels.max() - levels.min() < 0.5 * dp
 
 
+def _tank_that_drops_escapes():
+    """The mDBC still-water tank (right wall 0.8 m high) with wall contact, dropping escaped
+    particles: the run, its engine, dp, and its boundary particles' mask."""
+    case = case_from_text(still_water_case("mdbc", dp=0.02, t_end=1.0,
+                                           extra="wall_contact = true\n[checks]\non_escape = \"drop\""))
+    run = Run(case, threads=1)
+    return run, run.engine, case.particles.dp, run.engine.kind != 0
+
+
 def test_water_over_an_end_wall_leaves_the_flume():
     """A fluid particle carried over the right end wall (a jet up the wall, overtopping) and
     past its back has left the flume: with checks.on_escape = "drop" it is dropped and counted
     at the next step, instead of falling behind the wall into the space under the structure.
     A particle above the wall's top, not yet past its back, stays (the wall is 0.8 m high)."""
-    case = case_from_text(still_water_case("mdbc", dp=0.02, t_end=1.0,
-                                           extra="wall_contact = true\n[checks]\non_escape = \"drop\""))
-    run = Run(case, threads=1)
-    e = run.engine
-    s = case.particles.dp
-    b = e.kind != 0
+    run, e, s, b = _tank_that_drops_escapes()
     back = float(e.x[b].max())                    # the right wall's last layer
     f = np.flatnonzero(e.kind == 0)
     over, on_top = f[np.argsort(-e.z[f])[:2]]     # two surface particles
@@ -300,12 +304,7 @@ def test_water_that_fell_down_an_end_walls_back_leaves_the_flume():
     layered walls a particle below the bed's deepest layer has left the flume and is dropped
     (checks.on_escape = "drop") instead of wandering into the bed's layers from below.  The
     inside-solids monitor counts water inside a wall, not water over its top."""
-    case = case_from_text(still_water_case("mdbc", dp=0.02, t_end=1.0,
-                                           extra="wall_contact = true\n[checks]\non_escape = \"drop\""))
-    run = Run(case, threads=1)
-    e = run.engine
-    s = case.particles.dp
-    b = e.kind != 0
+    run, e, s, b = _tank_that_drops_escapes()
     back, deepest = float(e.x[b].max()), float(e.z[b].min())   # the right wall's back layer, the bed's lowest
     f = np.flatnonzero(e.kind == 0)
     top = f[np.argsort(-e.z[f])[:3]]                            # three surface particles, moved:
