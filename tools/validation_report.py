@@ -140,8 +140,12 @@ def _prov_line(key: str, rec: dict) -> str:
                f"{threads} thread{'' if str(threads) == '1' else 's'}")
     cpu = p.get("cpu", "not recorded")
     cpu = "CPU not recorded" if cpu in ("", "not recorded", None) else cpu
+    wall = _wall_text(p.get("wall_s"))
+    runs = rec.get("wall_s")
+    if isinstance(runs, list) and len(runs) > 1:     # a record of several runs: the time of each
+        wall += " (" + " and ".join(_wall_text(w) for w in runs) + ")"
     return (f"- `{key}`: commit {p.get('commit', 'not recorded')} ({p.get('date', 'date not recorded')}), {cpu}, "
-            f"{threads}, wall time {_wall_text(p.get('wall_s'))}; `{p.get('command', 'command not recorded')}`. "
+            f"{threads}, wall time {wall}; `{p.get('command', 'command not recorded')}`. "
             f"{reproduced(rec)[1]}")
 
 
