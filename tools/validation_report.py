@@ -216,13 +216,18 @@ def _sec_generation(res: dict) -> _Section | None:
                     ["generation"])
 
 
+def _num(x, fmt: str, unit: str = "") -> str:
+    """A number for a table cell, "n/a" where the record has none (None or NaN)."""
+    return "n/a" if x is None or not math.isfinite(x) else format(x, fmt) + unit
+
+
 def _bw_cells(recs: list, fn, fmt: str, absorbing_only: bool = False) -> list:
     """One table cell per record: "with / without absorption" ("-" without where the
     quantity is the absorber's own)."""
     out = []
     for r in recs:
         v = [fn(r[c]) for c in ("absorbing", "none")]
-        cells = ["n/a" if x is None or not math.isfinite(x) else format(x, fmt) for x in v]
+        cells = [_num(x, fmt) for x in v]
         if absorbing_only:
             cells[1] = "-"
         out.append(" / ".join(cells))
@@ -250,8 +255,7 @@ def _paper_misses(rec: dict, crit: dict) -> list[str]:
     if same:
         out.append("Reproduced: " + "; ".join(same) + ". Not reproduced, with what the records measure:")
 
-    def f(x, fmt):
-        return "n/a" if x is None or not math.isfinite(x) else format(x, fmt)
+    f = _num
     if crit["paddle_reading"] is False and math.isfinite(a.get("paddle_reached", math.nan)):
         out.append(f"- Paddle reading: {a['Kr_paddle']:.3f} ({f(a['paddle_reading_fundamental'], '.3f')} in the "
                    f"fundamental), where the fundamental of the reflected wave reaching the paddle's gauge is "
@@ -933,8 +937,7 @@ def _sec_breakwater_recommended(res: dict) -> _Section | None:
     for key in keys:
         b = res[key]
         a, n, c = b["absorbing"], b["none"], b["criteria"]
-        def v(x, fmt, unit=""):
-            return "n/a" if x is None or not math.isfinite(x) else format(x, fmt) + unit
+        v = _num
         lines += [f"Command: `python tools/validate.py --only breakwater_recommended --dp {b['dp']:g} "
                   f"--tmax {b['tmax']:g}`.", "",
                   "| quantity | with absorption | without | criterion (with / without) | met |", "|---|---|---|---|---|",
